@@ -1,0 +1,65 @@
+"""Line and regular-polygon formation (MPE2 ``simple_line_v1`` and ``simple_formation_v1``).
+
+Line: N agents must spread evenly along the segment that starts at landmark 0 (1.25 long,
+towards landmark 1). Polygon: N agents must stand on a circle of radius 0.5 around the landmark,
+evenly spaced, the first slot at the smallest angle any agent has (MPE2's rule).
+Observation: self [position, velocity]; groups ``agents`` (teammates) and ``landmarks``.
+Reward: MPE2's shared reward, minus the mean distance of agents to their assigned slots.
+Success: every agent within 0.05 of its slot under the Hungarian assignment (as MPE2 has it).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from mpe2 import simple_formation_v1, simple_line_v1
+from scipy.optimize import linear_sum_assignment
+
+from envs.mpe_env import MPEGraphEnv
+
+SLOT_RADIUS = 0.05
+
+
+def assigned_slot_distances(agents: np.ndarray, slots: np.ndarray) -> np.ndarray:
+    """Distance of each agent to its slot under the Hungarian (minimum total distance) assignment."""
+    dist = np.linalg.norm(agents[:, None, :] - slots[None, :, :], axis=-1)
+    rows, cols = linear_sum_assignment(dist)
+    return dist[rows, cols]
+
+
+class _FormationEnv(MPEGraphEnv):
+    def __init__(self, raw: Any, n_agents: int, n_landmarks: int, name: str, max_cycles: int, **kwargs: Any):
+        groups = {"agents": range(n_agents), "landmarks": range(n_agents, n_agents + n_landmarks)}
+        super().__init__(raw, groups=groups, max_cycles=max_cycles, **kwargs)
+        self.metadata = {**self.metadata, "name": name}
+        self.n_agents = n_agents
+
+    def slots(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def is_success(self) -> bool:
+        return bool((assigned_slot_distances(self.pos[: self.n_agents], self.slots()) < SLOT_RADIUS).all())
+
+
+class LineEnv(_FormationEnv):
+    def __init__(self, n_agents: int = 5, max_cycles: int = 25, **kwargs: Any):
+        raw = simple_line_v1.raw_env(N=n_agents, max_cycles=max_cycles, continuous_actions=True)
+        super().__init__(raw, n_agents, 2, "line", max_cycles, **kwargs)
+
+    def slots(self) -> np.ndarray:
+        return np.asarray(self.raw.scenario._expected_positions)
+
+
+class PolygonEnv(_FormationEnv):
+    def __init__(self, n_agents: int = 4, max_cycles: int = 25, **kwargs: Any):
+        raw = simple_formation_v1.raw_env(N=n_agents, max_cycles=max_cycles, continuous_actions=True)
+        super().__init__(raw, n_agents, 1, "polygon", max_cycles, **kwargs)
+
+    def slots(self) -> np.ndarray:
+        centre = self.pos[self.n_agents]
+        rel = self.pos[: self.n_agents] - centre
+        theta_min = np.mod(np.arctan2(rel[:, 1], rel[:, 0]), 2 * np.pi).min()
+        angles = theta_min + 2 * np.pi * np.arange(self.n_agents) / self.n_agents
+        radius = self.raw.scenario.TARGET_RADIUS
+        return centre + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)

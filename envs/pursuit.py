@@ -1,0 +1,178 @@
+"""Confronting pursuit (MPE2 ``simple_tag_v3``): N slower pursuers must catch 2 prey among 2 obstacles.
+
+Observation: self [position, velocity]; groups ``pursuers`` (teammates), ``prey`` and
+``obstacles``, each entity as [relative position, velocity].
+Reward (paper, section 5.1): +10 to a pursuer for each prey it touches at a step, -10 for each
+obstacle it touches.
+Success: each prey caught (touched by a pursuer) at least once; the episode ends when the last one
+is. (MPE2's own ``terminate_on_success`` asks for all prey touched at the same step.)
+The prey are not controlled: they act through an opponent policy, :class:`ScriptedEscape` by
+default (flee the nearest pursuers, stay inside the arena). The prey keep MPE2's top speed (1.3,
+pursuers 1.0) but, by default, a lower acceleration than MPE2's (``prey_accel`` 1.5 instead of 4.0;
+pursuers 3.0): faster but less agile, so cooperation can corner them. Both are adjustable.
+
+Calibration, 3 pursuers, 25 steps, 200 episodes, seeds 0-199 (``python -m envs.pursuit``): the
+scripted :func:`chase` heuristic (pursuers split over the prey and chase, then all chase the last
+one) succeeds in 66.5 % of episodes with the default prey (33.5 % at prey_accel 2.5, 16.5 % at
+MPE2's 4.0), uniformly random pursuers in 0 %.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from mpe2 import simple_tag_v3
+from scipy.optimize import linear_sum_assignment
+
+from envs.mpe_env import MPEGraphEnv
+
+N_PREY = 2
+N_OBSTACLES = 2
+CATCH_REWARD = 10.0
+OBSTACLE_PENALTY = -10.0
+DEFAULT_PREY_SPEED = 1.3
+DEFAULT_PREY_ACCEL = 1.5
+ARENA = 0.8  # prey steer back beyond this |coordinate|
+
+
+def direction_to_action(direction: np.ndarray) -> np.ndarray:
+    """MPE2 continuous actions ``(..., 5)`` = [no-op, -x, +x, -y, +y] that push along ``direction (..., 2)``."""
+    norm = np.linalg.norm(direction, axis=-1, keepdims=True)
+    unit = direction / np.maximum(norm, 1e-8)
+    action = np.zeros(direction.shape[:-1] + (5,), dtype=np.float32)
+    action[..., 1] = np.maximum(-unit[..., 0], 0)
+    action[..., 2] = np.maximum(unit[..., 0], 0)
+    action[..., 3] = np.maximum(-unit[..., 1], 0)
+    action[..., 4] = np.maximum(unit[..., 1], 0)
+    return action
+
+
+class PursuitEnv(MPEGraphEnv):
+    def __init__(
+        self,
+        n_agents: int = 3,
+        max_cycles: int = 25,
+        prey_speed: float = DEFAULT_PREY_SPEED,
+        prey_accel: float = DEFAULT_PREY_ACCEL,
+        **kwargs: Any,
+    ):
+        if prey_speed <= 0 or prey_accel <= 0:
+            raise ValueError(f"prey_speed and prey_accel must be positive, got {prey_speed} and {prey_accel}")
+        raw = simple_tag_v3.raw_env(
+            num_good=N_PREY,
+            num_adversaries=n_agents,
+            num_obstacles=N_OBSTACLES,
+            max_cycles=max_cycles,
+            continuous_actions=True,
+        )
+        n = n_agents
+        groups = {
+            "pursuers": range(n),
+            "prey": range(n, n + N_PREY),
+            "obstacles": range(n + N_PREY, n + N_PREY + N_OBSTACLES),
+        }
+        super().__init__(raw, groups=groups, max_cycles=max_cycles, **kwargs)
+        self.metadata = {**self.metadata, "name": "pursuit"}
+        self.n_agents = n_agents
+        for prey in self.world.agents[n:]:
+            prey.max_speed = prey_speed
+            prey.accel = prey_accel
+        self.pursuer_names = self.possible_agents[:n]
+        self.prey_names = self.possible_agents[n:]
+        sizes = np.array([e.size for e in self.world.entities])
+        self._catch_dist = sizes[:n, None] + sizes[None, n : n + N_PREY]  # (P, prey)
+        self._hit_dist = sizes[:n, None] + sizes[None, n + N_PREY :]  # (P, obstacles)
+        self.caught = np.zeros(N_PREY, dtype=bool)
+        self.default_opponent = ScriptedEscape()
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        self.caught = np.zeros(N_PREY, dtype=bool)
+        return super().reset(seed=seed, options=options)
+
+    def _contacts(self) -> tuple[np.ndarray, np.ndarray]:
+        n = self.n_agents
+        pursuers = self.pos[:n, None, :]
+        touching_prey = np.linalg.norm(pursuers - self.pos[None, n : n + N_PREY], axis=-1) < self._catch_dist
+        touching_obstacle = np.linalg.norm(pursuers - self.pos[None, n + N_PREY :], axis=-1) < self._hit_dist
+        return touching_prey, touching_obstacle
+
+    def rewards(self) -> np.ndarray:
+        touching_prey, touching_obstacle = self._contacts()
+        self.caught |= touching_prey.any(axis=0)
+        pursuer_reward = CATCH_REWARD * touching_prey.sum(1) + OBSTACLE_PENALTY * touching_obstacle.sum(1)
+        prey_reward = -CATCH_REWARD * touching_prey.sum(0)
+        return np.concatenate([pursuer_reward, prey_reward])
+
+    def is_success(self) -> bool:
+        touching_prey, _ = self._contacts()
+        return bool((self.caught | touching_prey.any(axis=0)).all())
+
+
+class ScriptedEscape:
+    """The default prey: run from the nearest pursuers (inverse-square repulsion) and turn back
+    towards the centre near the arena's edge. Deterministic, so seeded episodes replay exactly."""
+
+    def __init__(self, n_nearest: int = 2, wall_gain: float = 4.0) -> None:
+        self.n_nearest = n_nearest
+        self.wall_gain = wall_gain
+
+    def __call__(self, env: Any, observations: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        game = env.unwrapped
+        n = game.n_agents
+        prey = game.pos[n : n + N_PREY]  # (prey, 2)
+        away = prey[:, None, :] - game.pos[None, :n, :]  # (prey, P, 2)
+        dist = np.linalg.norm(away, axis=-1)
+        k = min(self.n_nearest, n)
+        nearest = np.argsort(dist, axis=1)[:, :k]
+        away = np.take_along_axis(away, nearest[..., None], axis=1)
+        dist = np.take_along_axis(dist, nearest, axis=1)
+        flee = (away / np.maximum(dist, 1e-3)[..., None] ** 3).sum(axis=1)
+        flee /= np.maximum(np.linalg.norm(flee, axis=-1, keepdims=True), 1e-8)
+        wall = -self.wall_gain * (prey - np.clip(prey, -ARENA, ARENA))
+        actions = direction_to_action(flee + wall)
+        return {name: actions[i] for i, name in enumerate(game.prey_names) if name in observations}
+
+
+def chase(env: Any) -> np.ndarray:
+    """Scripted pursuers ``(P, 5)``: split evenly over the prey not yet caught (nearest pursuers by
+    Hungarian assignment) and run at where each prey is heading."""
+    game = env.unwrapped
+    n = game.n_agents
+    targets = np.flatnonzero(~game.caught)
+    if targets.size == 0:
+        targets = np.arange(N_PREY)
+    prey_pos, prey_vel = game.pos[n + targets], game.vel[n + targets]
+    slots = np.resize(np.arange(len(targets)), n)  # each prey gets n / len(targets) pursuers
+    dist = np.linalg.norm(game.pos[:n, None] - prey_pos[slots][None], axis=-1)
+    rows, cols = linear_sum_assignment(dist)
+    target = np.empty(n, dtype=np.int64)
+    target[rows] = slots[cols]
+    lead = prey_pos[target] + 0.3 * prey_vel[target]
+    return direction_to_action(lead - game.pos[:n])
+
+
+def _success_rate(policy: str, episodes: int, n_agents: int = 3, seed: int = 0, **kwargs: Any) -> float:
+    env = PursuitEnv(n_agents, **kwargs)
+    rng = np.random.default_rng(seed)
+    wins = 0
+    for episode in range(episodes):
+        observations, _ = env.reset(seed=seed + episode)
+        while env.agents:
+            if policy == "chase":
+                pursuer_actions = chase(env)
+            else:
+                pursuer_actions = rng.random((n_agents, 5), dtype=np.float32)
+            actions = dict(zip(env.pursuer_names, pursuer_actions))
+            actions.update(env.default_opponent(env, observations))
+            observations, _, terminations, _, _ = env.step(actions)
+            wins += any(terminations.values())
+    return wins / episodes
+
+
+if __name__ == "__main__":
+    for accel in (1.5, 2.5, 4.0):
+        print(
+            f"prey_accel={accel}: chase {_success_rate('chase', 200, prey_accel=accel):.1%}, "
+            f"random {_success_rate('random', 200, prey_accel=accel):.1%}"
+        )

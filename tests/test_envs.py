@@ -1,0 +1,185 @@
+"""The task envs and the graph observation builder."""
+
+import numpy as np
+import pytest
+from mpe2 import simple_spread_v3
+
+from envs import make_env
+from envs.formation import SLOT_RADIUS
+from envs.graph import GraphObservation
+from envs.mpe_env import MPEGraphEnv
+from envs.pursuit import chase
+from sb3_hgat.layout import layout_of
+
+
+def place(env, positions):
+    """Put the world's entities at ``positions (E, 2)`` and refresh the env's state arrays."""
+    for entity, p in zip(env.world.entities, positions):
+        entity.state.p_pos = np.array(p, dtype=float)
+    env._read_state()
+
+
+def test_graph_observation_matches_mpe2_simple_spread_entity_by_entity():
+    n = 4
+    env = make_env("navigation", n)
+    reference = simple_spread_v3.parallel_env(N=n, continuous_actions=True)
+    ours, _ = env.reset(seed=3)
+    theirs, _ = reference.reset(seed=3)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        actions = {a: rng.random(5, dtype=np.float32) for a in env.possible_agents}
+        ours, *_ = env.step(actions)
+        theirs, *_ = reference.step(actions)
+    layout = layout_of(env.observation_space("agent_0"))
+    for i, name in enumerate(env.possible_agents):
+        own, groups = layout.unpack(ours[name])
+        mpe = theirs[name]  # [vel, pos, landmark rel pos (n), other agents rel pos (n - 1), comm]
+        np.testing.assert_allclose(own[:2], mpe[2:4], atol=1e-6)
+        np.testing.assert_allclose(own[2:], mpe[0:2], atol=1e-6)
+        np.testing.assert_allclose(groups["landmarks"].features[:, :2], mpe[4 : 4 + 2 * n].reshape(n, 2), atol=1e-6)
+        others = mpe[4 + 2 * n : 4 + 2 * n + 2 * (n - 1)].reshape(n - 1, 2)
+        np.testing.assert_allclose(groups["agents"].features[:, :2], others, atol=1e-6)
+        expected_vel = np.stack([env.world.agents[j].state.p_vel for j in range(n) if j != i])
+        np.testing.assert_allclose(groups["agents"].features[:, 2:], expected_vel, atol=1e-6)
+        assert groups["agents"].mask.tolist() == [1.0] * (n - 1)
+
+
+def test_radius_nearest_k_and_padding():
+    pos = np.array([[0.0, 0.0], [0.3, 0.0], [2.0, 0.0], [0.0, 0.2], [1.0, 1.0], [0.1, 0.0]])
+    vel = np.arange(12, dtype=float).reshape(6, 2)
+    groups = {"agents": [0, 1, 2], "landmarks": [3, 4, 5]}
+    full = GraphObservation(groups, [0, 1, 2])
+    assert full.layout.group("agents").max_entities == 2 and full.layout.group("landmarks").max_entities == 3
+    radius = GraphObservation(groups, [0, 1, 2], radius=0.5)
+    _, views = radius.layout.unpack(radius.observe(pos, vel))
+    assert views["agents"].mask[0].tolist() == [1, 0]  # agent 2 is 2.0 away from agent 0
+    assert views["landmarks"].mask[0].tolist() == [1, 0, 1]
+    np.testing.assert_array_equal(views["agents"].features[0, 1], 0)  # hidden entities carry zeros
+    nearest = GraphObservation(
+        groups, [0, 1, 2], nearest_k={"landmarks": 2}, max_entities={"agents": 6, "landmarks": 4}
+    )
+    _, views = nearest.layout.unpack(nearest.observe(pos, vel))
+    np.testing.assert_allclose(views["landmarks"].features[0, :2, :2], [[0.1, 0.0], [0.0, 0.2]])
+    assert views["landmarks"].mask[0].tolist() == [1, 1, 0, 0]
+    assert views["agents"].mask[0].tolist() == [1, 1, 0, 0, 0, 0]
+    with pytest.raises(ValueError, match="smaller than the 2 entities"):
+        GraphObservation(groups, [0, 1, 2], max_entities={"agents": 1})
+
+
+def test_padded_layouts_for_5_and_10_agents_are_identical():
+    kw = {"max_entities": {"agents": 9, "landmarks": 2}}
+    small, large = make_env("line", 5, **kw), make_env("line", 10, **kw)
+    assert small.observation_space("agent_0") == large.observation_space("agent_0")
+
+
+def test_navigation_success_on_constructed_states():
+    env = make_env("navigation", 3)
+    env.reset(seed=0)
+    landmarks = env.pos[3:]
+    place(env, np.concatenate([landmarks + 0.05, landmarks]))
+    assert env.is_success()
+    place(env, np.concatenate([landmarks[[0, 0, 1]], landmarks]))  # landmark 2 uncovered
+    assert not env.is_success()
+
+
+@pytest.mark.parametrize("task,n", [("line", 5), ("polygon", 4)])
+def test_formation_success_on_constructed_states(task, n):
+    env = make_env(task, n)
+    env.reset(seed=1)
+    if task == "line":
+        slots = np.asarray(env.raw.scenario._expected_positions)
+    else:  # a regular polygon of radius 0.5 around the landmark
+        angles = 0.3 + 2 * np.pi * np.arange(n) / n
+        slots = env.pos[n] + 0.5 * np.stack([np.cos(angles), np.sin(angles)], 1)
+    landmarks = env.pos[n:]
+    shuffled = slots[np.random.default_rng(0).permutation(n)]  # the assignment is Hungarian
+    centre = landmarks[0] if task == "polygon" else landmarks[0] - 1.0
+    outward = (shuffled - centre) / np.linalg.norm(shuffled - centre, axis=1, keepdims=True)
+    place(env, np.concatenate([shuffled + 0.6 * SLOT_RADIUS * outward, landmarks]))
+    assert env.is_success()
+    moved = shuffled.copy()
+    moved[0] += 3 * SLOT_RADIUS
+    place(env, np.concatenate([moved, landmarks]))
+    assert not env.is_success()
+
+
+def test_pursuit_success_needs_every_prey_caught_once():
+    env = make_env("pursuit", 3)
+    env.reset(seed=0)
+    prey = env.pos[3:5]
+    far = np.array([[0.9, 0.9], [-0.9, 0.9], [0.9, -0.9]])
+    place(env, np.concatenate([[prey[0], far[1], far[2]], env.pos[3:]]))
+    rewards = env.rewards()
+    assert rewards[0] == 10 and rewards[1] == 0 and not env.is_success()  # one prey caught so far
+    place(env, np.concatenate([[far[0], prey[1], far[2]], env.pos[3:]]))
+    env.rewards()
+    assert env.is_success()  # the other prey now, the first one earlier
+    env.reset(seed=0)
+    assert not env.caught.any()
+
+
+def test_pursuit_obstacle_penalty():
+    env = make_env("pursuit", 2)
+    env.reset(seed=0)
+    obstacle = env.pos[4]
+    place(env, np.concatenate([[obstacle, [0.9, 0.9]], env.pos[2:]]))
+    assert env.rewards()[0] == -10
+
+
+def test_flags_on_a_timeout_and_on_a_forced_success():
+    env = make_env("navigation", 3)
+    env.reset(seed=0)
+    still = {a: np.zeros(5, dtype=np.float32) for a in env.possible_agents}
+    for t in range(1, 26):
+        _, _, terminated, truncated, infos = env.step(still)
+        assert truncated["agent_0"] == (t == 25) and not terminated["agent_0"]
+        assert infos["agent_0"]["is_success"] is False
+    assert env.agents == []
+    env.reset(seed=0)
+    for _ in range(24):
+        env.step(still)
+    landmarks = env.pos[3:].copy()
+    place(env, np.concatenate([landmarks, landmarks]))
+    for agent in env.world.agents:
+        agent.state.p_vel = np.zeros(2)
+    _, _, terminated, truncated, infos = env.step(still)  # success on the very last step
+    assert terminated["agent_0"] and not truncated["agent_0"] and infos["agent_0"]["is_success"]
+
+
+def test_scripted_chase_beats_random_pursuers():
+    env = make_env("pursuit", 3)
+    rng = np.random.default_rng(0)
+    wins = {"chase": 0, "random": 0}
+    for policy in wins:
+        for episode in range(30):
+            obs, _ = env.reset(seed=episode)
+            while env.agents:
+                pursuers = chase(env) if policy == "chase" else rng.random((3, 5), dtype=np.float32)
+                actions = dict(zip(env.pursuer_names, pursuers)) | env.default_opponent(env, obs)
+                obs, _, terminated, _, _ = env.step(actions)
+                wins[policy] += terminated["adversary_0"]
+    assert wins["chase"] >= 12 and wins["random"] <= 3
+
+
+def test_generic_mpe2_env_gets_default_groups():
+    env = MPEGraphEnv(simple_spread_v3.parallel_env(N=3, continuous_actions=True))
+    layout = layout_of(env.observation_space("agent_0"))
+    assert layout.group_names == ("agents", "landmarks")
+    obs, _ = env.reset(seed=0)
+    assert obs["agent_0"].shape == (layout.flat_dim,)
+
+
+@pytest.mark.parametrize(
+    "call,message",
+    [
+        (lambda: make_env("navigaton"), "task 'navigaton' is unknown; known tasks: navigation, line, polygon, pursuit"),
+        (lambda: make_env("navigation", 1), "n_agents=1 is out of range for task 'navigation': it takes 2 to 20"),
+        (lambda: make_env("polygon", 2), "it takes 3 to 20"),
+        (lambda: make_env("line", 50), "n_agents=50 is out of range"),
+        (lambda: MPEGraphEnv(simple_spread_v3.parallel_env(N=3)), "discrete actions.*continuous_actions=True"),
+        (lambda: MPEGraphEnv(object()), "is not an MPE2 env"),
+    ],
+)
+def test_bad_input_raises_with_a_clear_message(call, message):
+    with pytest.raises((ValueError, TypeError), match=message):
+        call()
