@@ -16,7 +16,7 @@ import numpy as np
 from mpe2 import simple_formation_v1, simple_line_v1
 from scipy.optimize import linear_sum_assignment
 
-from envs.mpe_env import MPEGraphEnv
+from sb3_hgat.mpe import MPEGraphEnv
 
 SLOT_RADIUS = 0.05
 

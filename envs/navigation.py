@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from mpe2 import simple_spread_v3
 
-from envs.mpe_env import MPEGraphEnv
+from sb3_hgat.mpe import MPEGraphEnv
 
 COVER_RADIUS = 0.1
 

@@ -25,7 +25,7 @@ import numpy as np
 from mpe2 import simple_tag_v3
 from scipy.optimize import linear_sum_assignment
 
-from envs.mpe_env import MPEGraphEnv
+from sb3_hgat.mpe import MPEGraphEnv
 
 N_PREY = 2
 N_OBSTACLES = 2

@@ -7,9 +7,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from envs.formation import LineEnv, PolygonEnv
-from envs.mpe_env import MPEGraphEnv
 from envs.navigation import NavigationEnv
 from envs.pursuit import PursuitEnv
+from sb3_hgat.mpe import MPEGraphEnv
 from sb3_hgat.vec_env import MultiAgentVecEnv
 
 MAX_AGENTS = 20

@@ -1,8 +1,31 @@
 """sb3-hgat: multi-agent hierarchical graph attention actor-critic (MAHGAC) for Stable-Baselines3."""
 
+from sb3_hgat.buffers import MultiAgentReplayBuffer
+from sb3_hgat.extractors import FlatExtractor, GraphAttentionExtractor, HGATExtractor
+from sb3_hgat.hgat import HGAT
+from sb3_hgat.hgat_sac import HGATSAC
 from sb3_hgat.layout import EntityGroup, EntityLayout, GraphBox
+from sb3_hgat.mpe import MPEGraphEnv
+from sb3_hgat.policies import HGATPolicy
 from sb3_hgat.vec_env import ModelOpponent, MultiAgentVecEnv
+
+MlpPolicy = HGATPolicy
 
 __version__ = "0.1.0"
 
-__all__ = ["EntityGroup", "EntityLayout", "GraphBox", "ModelOpponent", "MultiAgentVecEnv"]
+__all__ = [
+    "HGAT",
+    "HGATSAC",
+    "EntityGroup",
+    "EntityLayout",
+    "FlatExtractor",
+    "GraphAttentionExtractor",
+    "GraphBox",
+    "HGATExtractor",
+    "HGATPolicy",
+    "MPEGraphEnv",
+    "MlpPolicy",
+    "ModelOpponent",
+    "MultiAgentReplayBuffer",
+    "MultiAgentVecEnv",
+]

@@ -6,10 +6,10 @@ from mpe2 import simple_spread_v3
 
 from envs import make_env
 from envs.formation import SLOT_RADIUS
-from envs.graph import GraphObservation
-from envs.mpe_env import MPEGraphEnv
 from envs.pursuit import chase
+from sb3_hgat.graph_obs import GraphObservation
 from sb3_hgat.layout import layout_of
+from sb3_hgat.mpe import MPEGraphEnv
 
 
 def place(env, positions):

@@ -8,7 +8,7 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 from envs import TASKS, make_vec_env
-from envs.mpe_env import MPEGraphEnv
+from sb3_hgat.mpe import MPEGraphEnv
 from sb3_hgat.vec_env import MultiAgentVecEnv
 
 

@@ -15,7 +15,7 @@ import gymnasium as gym
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from envs.graph import GraphObservation
+from sb3_hgat.graph_obs import GraphObservation
 from sb3_hgat.layout import GraphBox
 
 

@@ -1,0 +1,127 @@
+"""Throughput: agent-steps per second of the env layer, against SuperSuit and a bare MPE2 loop.
+
+    python -m benchmarks.throughput env [--seconds 2]
+
+All three step ``simple_spread_v3`` (navigation) with the same continuous random actions in one
+process, one torch/BLAS thread. Writes ``benchmarks/results/env_throughput.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+RESULTS = Path(__file__).parent / "results"
+
+
+def _rate(step: Callable[[], None], per_call: int, seconds: float) -> float:
+    """Agent-steps per second of ``step``, timed for about ``seconds`` after a short warm-up."""
+    for _ in range(10):
+        step()
+    calls, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        step()
+        calls += 1
+    return calls * per_call / (time.perf_counter() - start)
+
+
+def bare_mpe2(n_agents: int, n_envs: int, seconds: float) -> float:
+    """MPE2's own parallel env, games stepped one after another, reset on episode end."""
+    from mpe2 import simple_spread_v3
+
+    games = [simple_spread_v3.parallel_env(N=n_agents, continuous_actions=True) for _ in range(n_envs)]
+    for g, game in enumerate(games):
+        game.reset(seed=g)
+    rng = np.random.default_rng(0)
+    names = games[0].possible_agents
+
+    def step() -> None:
+        actions = rng.random((n_envs, n_agents, 5), dtype=np.float32)
+        for g, game in enumerate(games):
+            _, _, terminated, truncated, _ = game.step(dict(zip(names, actions[g])))
+            if any(truncated.values()) or any(terminated.values()):
+                game.reset()
+
+    return _rate(step, n_envs * n_agents, seconds)
+
+
+def supersuit(n_agents: int, n_envs: int, seconds: float) -> float:
+    """The PettingZoo/SuperSuit recipe: ``pettingzoo_env_to_vec_env_v1`` + ``concat_vec_envs_v1``."""
+    import supersuit as ss
+    from mpe2 import simple_spread_v3
+
+    env = ss.pettingzoo_env_to_vec_env_v1(simple_spread_v3.parallel_env(N=n_agents, continuous_actions=True))
+    venv = ss.concat_vec_envs_v1(env, n_envs, num_cpus=0, base_class="stable_baselines3")
+    venv.reset()
+    rng = np.random.default_rng(0)
+    return _rate(lambda: venv.step(rng.random((venv.num_envs, 5), dtype=np.float32)), venv.num_envs, seconds)
+
+
+def ours(n_agents: int, n_envs: int, seconds: float) -> float:
+    """``envs.make_vec_env("navigation")``: graph observations, success, SB3 infos."""
+    from envs import make_vec_env
+
+    venv = make_vec_env("navigation", n_agents, n_envs=n_envs, seed=0)
+    venv.reset()
+    rng = np.random.default_rng(0)
+    return _rate(lambda: venv.step(rng.random((venv.num_envs, 5), dtype=np.float32)), venv.num_envs, seconds)
+
+
+def env_table(seconds: float) -> str:
+    rows = []
+    for n_agents in (3, 7, 15):
+        for n_envs in (1, 8, 32):
+            bare = bare_mpe2(n_agents, n_envs, seconds)
+            ss_rate = supersuit(n_agents, n_envs, seconds)
+            our_rate = ours(n_agents, n_envs, seconds)
+            rows.append(
+                f"| {n_agents} | {n_envs} | {bare:,.0f} | {ss_rate:,.0f} | {our_rate:,.0f} "
+                f"| {ss_rate / bare:.2f} | {our_rate / bare:.2f} |"
+            )
+            print(rows[-1], flush=True)
+    return "\n".join(
+        [
+            "| N | n_envs | bare MPE2 | SuperSuit | sb3_hgat | SuperSuit / bare | sb3_hgat / bare |",
+            "|---|---|---|---|---|---|---|",
+            *rows,
+        ]
+    )
+
+
+def machine() -> str:
+    return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("part", choices=["env"], help="what to measure")
+    parser.add_argument("--seconds", type=float, default=2.0, help="timing window per cell")
+    args = parser.parse_args()
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    import torch
+
+    torch.set_num_threads(1)
+    table = env_table(args.seconds)
+    RESULTS.mkdir(exist_ok=True)
+    text = f"""# Env throughput: agent-steps per second on navigation (simple_spread_v3)
+
+Machine: {machine()}; one thread. Command: `python -m benchmarks.throughput env --seconds {args.seconds}`.
+Random continuous actions; games reset at the end of each 25-step episode. Ratios > 1 are faster
+than a bare MPE2 loop (`parallel_env.step` per game, MPE2's own observations, no SB3 bookkeeping).
+sb3_hgat builds graph observations, checks success and fills SB3's infos, but steps MPE2's world
+directly instead of going through PettingZoo's AEC-to-parallel conversion.
+
+{table}
+"""
+    (RESULTS / "env_throughput.md").write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()

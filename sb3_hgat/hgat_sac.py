@@ -1,0 +1,325 @@
+"""HGATSAC: soft actor-critic for parameter-shared teams with hierarchical graph attention (MAHGAC).
+
+Li et al., "Multi-Agent Hierarchical Graph Attention Actor-Critic Reinforcement Learning",
+Entropy 2025, 27(1), 4. The update is the paper's joint one (section 4.3, Algorithm 1): a batch
+of whole teams, the critic loss summed over agents with targets
+
+    y_i = r_i + gamma (1 - d) (min_k Qbar_k,i(o', a') - alpha log pi(a'_i | o'_i)),  a' ~ pi(o')
+
+and the actor loss with every agent's action drawn from the current policy.
+"""
+
+from __future__ import annotations
+
+import io
+import pathlib
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from pettingzoo import AECEnv, ParallelEnv
+from stable_baselines3 import SAC
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.save_util import load_from_zip_file
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
+from stable_baselines3.common.utils import polyak_update
+from stable_baselines3.common.vec_env import VecEnv, VecMonitor
+
+from sb3_hgat.buffers import MultiAgentReplayBuffer
+from sb3_hgat.layout import layout_of
+from sb3_hgat.policies import HGATPolicy
+from sb3_hgat.vec_env import MultiAgentVecEnv
+
+
+def as_team_vec_env(env: Any) -> VecEnv:
+    """A PettingZoo parallel env (MPE2 or one with GraphBox spaces) -> a monitored team VecEnv;
+    a VecEnv passes through (monitored if it is not yet). Anything else: a clear error."""
+    if isinstance(env, AECEnv):
+        raise TypeError(
+            f"{type(env).__name__} is a PettingZoo AEC env; HGATSAC needs a parallel one "
+            "(the env's parallel_env(), or pettingzoo.utils.conversions.aec_to_parallel)"
+        )
+    if isinstance(env, ParallelEnv):
+        game = env
+        first = env.possible_agents[0]
+        if layout_of(env.observation_space(first)) is None:
+            from sb3_hgat.mpe import MPEGraphEnv
+
+            game = MPEGraphEnv(env)
+        env = MultiAgentVecEnv(lambda: game, n_envs=1)
+    if not isinstance(env, VecEnv):
+        raise TypeError(
+            f"HGATSAC needs a team VecEnv (envs.make_vec_env(...), sb3_hgat.MultiAgentVecEnv) or a "
+            f"PettingZoo parallel MPE2 env, got {type(env).__name__}"
+        )
+    if not _has_vec_monitor(env):
+        env = VecMonitor(env)
+    return env
+
+
+def _has_vec_monitor(env: VecEnv) -> bool:
+    while True:
+        if isinstance(env, VecMonitor):
+            return True
+        if not hasattr(env, "venv"):
+            return False
+        env = env.venv
+
+
+def check_team_env(env: VecEnv) -> int:
+    """Validate what HGATSAC needs of an env; return its number of agents per game."""
+    n_agents = getattr(env, "n_agents", None)
+    if n_agents is None:
+        raise ValueError(
+            f"{type(env).__name__} has no n_agents: HGATSAC trains teams, so the env must be a "
+            "sb3_hgat.MultiAgentVecEnv (envs.make_vec_env builds one), possibly under VecMonitor/VecNormalize"
+        )
+    if not isinstance(env.action_space, spaces.Box):
+        raise ValueError(
+            f"HGATSAC needs continuous (Box) actions, the env has {env.action_space}: build MPE2 envs "
+            "with continuous_actions=True"
+        )
+    if layout_of(env.observation_space) is None:
+        raise ValueError(
+            f"the observation space {env.observation_space} carries no EntityLayout: HGATSAC needs graph "
+            "observations; build the env with envs.make_vec_env(...) or wrap an MPE2 env in sb3_hgat.mpe.MPEGraphEnv"
+        )
+    return int(n_agents)
+
+
+class HGATSAC(SAC):
+    """Multi-agent hierarchical graph attention soft actor-critic (MAHGAC, Li et al., Entropy 2025).
+
+    SB3's SAC, with one policy shared by every agent of a team: an HGAT actor that reads only its
+    own observation, a centralised attention critic over the team, and a replay buffer that
+    samples whole teams. The arguments are SAC's; defaults follow the paper except where noted.
+
+    :param policy: ``"MlpPolicy"`` (:class:`HGATPolicy`) or a policy class.
+    :param env: a team VecEnv (``envs.make_vec_env``) or a PettingZoo parallel MPE2 env.
+    :param learning_rate: Adam learning rate (paper: 1e-3).
+    :param buffer_size: replay size in agent-steps (paper: 1e6).
+    :param learning_starts: agent-steps of random actions before learning starts.
+    :param batch_size: agent rows per gradient step; a batch holds ``batch_size // n_agents``
+        whole teams (paper: 1024; counted in rows so that an update costs the same at any N).
+    :param tau: soft target update coefficient.
+    :param gamma: discount factor (0.95, the usual MPE value).
+    :param train_freq: update every this many VecEnv steps.
+    :param gradient_steps: gradient steps per update. With the defaults (1 and 1) and 8 games, a
+        game gets about 3 updates per 25-step episode, near the paper's 4.
+    :param action_noise: extra exploration noise (SAC rarely needs it).
+    :param replay_buffer_class: must sample whole teams; :class:`MultiAgentReplayBuffer` by default.
+    :param replay_buffer_kwargs: extra arguments for the replay buffer.
+    :param optimize_memory_usage: not supported by the team buffer (refused with an error).
+    :param n_steps: n-step returns are not supported (must be 1).
+    :param ent_coef: entropy coefficient alpha, ``"auto"`` to learn it.
+    :param target_update_interval: gradient steps between target updates.
+    :param target_entropy: target entropy for the learned alpha (``"auto"``: -action_dim).
+    :param use_sde: generalised state-dependent exploration.
+    :param sde_sample_freq: resample the gSDE noise every n steps (-1: per rollout).
+    :param use_sde_at_warmup: gSDE instead of uniform sampling before learning starts.
+    :param stats_window_size: episodes averaged in the rollout logs.
+    :param tensorboard_log: TensorBoard log folder.
+    :param policy_kwargs: arguments for :class:`HGATPolicy` (``critic``, ``features_extractor_kwargs``...).
+    :param verbose: 0 silent, 1 info, 2 debug.
+    :param seed: seed for torch, numpy, the action space and the env's first reset.
+    :param device: torch device.
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": HGATPolicy}
+    policy: HGATPolicy
+    replay_buffer: MultiAgentReplayBuffer
+
+    def __init__(
+        self,
+        policy: str | type[HGATPolicy],
+        env: GymEnv | ParallelEnv | str | None,
+        learning_rate: float | Schedule = 1e-3,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 1_000,
+        batch_size: int = 1024,
+        tau: float = 0.005,
+        gamma: float = 0.95,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        action_noise: ActionNoise | None = None,
+        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        optimize_memory_usage: bool = False,
+        n_steps: int = 1,
+        ent_coef: str | float = "auto",
+        target_update_interval: int = 1,
+        target_entropy: str | float = "auto",
+        use_sde: bool = False,
+        sde_sample_freq: int = -1,
+        use_sde_at_warmup: bool = False,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: torch.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
+        if optimize_memory_usage:
+            raise ValueError("HGATSAC's team replay buffer does not support optimize_memory_usage=True")
+        if n_steps != 1:
+            raise ValueError(f"HGATSAC does not support n-step returns (n_steps={n_steps}); use n_steps=1")
+        if isinstance(env, str):
+            raise TypeError(
+                f"HGATSAC cannot build a team env from the id {env!r}: pass envs.make_vec_env({env!r}, ...) "
+                "or a PettingZoo parallel env"
+            )
+        if env is not None:
+            env = as_team_vec_env(env)
+            check_team_env(env)
+        super().__init__(
+            policy,
+            env,
+            learning_rate=learning_rate,
+            buffer_size=buffer_size,
+            learning_starts=learning_starts,
+            batch_size=batch_size,
+            tau=tau,
+            gamma=gamma,
+            train_freq=train_freq,
+            gradient_steps=gradient_steps,
+            action_noise=action_noise,
+            replay_buffer_class=replay_buffer_class,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            ent_coef=ent_coef,
+            target_update_interval=target_update_interval,
+            target_entropy=target_entropy,
+            use_sde=use_sde,
+            sde_sample_freq=sde_sample_freq,
+            use_sde_at_warmup=use_sde_at_warmup,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            seed=seed,
+            device=device,
+            _init_setup_model=_init_setup_model,
+        )
+
+    @staticmethod
+    def _wrap_env(env: GymEnv, verbose: int = 0, monitor_wrapper: bool = True) -> VecEnv:
+        return as_team_vec_env(env)
+
+    def _setup_model(self) -> None:
+        if self.env is not None:
+            self.n_agents = check_team_env(self.env)
+        self.replay_buffer_class = self.replay_buffer_class or MultiAgentReplayBuffer
+        if not issubclass(self.replay_buffer_class, MultiAgentReplayBuffer):
+            raise ValueError(f"HGATSAC needs a MultiAgentReplayBuffer, got {self.replay_buffer_class.__name__}")
+        self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_agents": self.n_agents}
+        super()._setup_model()
+
+    def train(self, gradient_steps: int, batch_size: int = 1024) -> None:
+        self.policy.set_training_mode(True)
+        optimizers = [self.actor.optimizer, self.critic.optimizer]
+        if self.ent_coef_optimizer is not None:
+            optimizers.append(self.ent_coef_optimizer)
+        self._update_learning_rate(optimizers)
+
+        ent_coef_losses, ent_coefs, actor_losses, critic_losses = [], [], [], []
+        for gradient_step in range(gradient_steps):
+            # a batch of whole teams: every tensor is (B, N, ...)
+            batch = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+            obs, next_obs = batch.observations, batch.next_observations
+            n_teams, n_agents = obs.shape[:2]
+            if self.use_sde:
+                self.actor.reset_noise()
+
+            # a_i ~ pi(. | o_i) for every agent, from its own observation only
+            actions_pi, log_prob = self.actor.action_log_prob(obs.flatten(0, 1))
+            actions_pi = actions_pi.view(n_teams, n_agents, -1)
+            log_prob = log_prob.view(n_teams, n_agents, 1)
+
+            if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
+                ent_coef = torch.exp(self.log_ent_coef.detach())
+                ent_coef_loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean()
+                ent_coef_losses.append(ent_coef_loss.item())
+                self.ent_coef_optimizer.zero_grad()
+                ent_coef_loss.backward()
+                self.ent_coef_optimizer.step()
+            else:
+                ent_coef = self.ent_coef_tensor
+            ent_coefs.append(ent_coef.item())
+
+            with torch.no_grad():
+                # y_i = r_i + gamma (1 - d) (min_k Qbar_k,i(o', a') - alpha log pi(a'_i | o'_i))
+                next_actions, next_log_prob = self.actor.action_log_prob(next_obs.flatten(0, 1))
+                next_actions = next_actions.view(n_teams, n_agents, -1)
+                next_q = torch.min(torch.stack(self.critic_target(next_obs, next_actions)), dim=0).values
+                next_q = next_q - ent_coef * next_log_prob.view(n_teams, n_agents, 1)
+                target_q = batch.rewards + (1 - batch.dones) * self.gamma * next_q
+
+            # L_Q = sum_i E[(Q_i(o, a) - y_i)^2], one embedding of o shared by the twin heads
+            embeddings = self.critic.embed(obs)
+            current_q = self.critic.q_values(embeddings, batch.actions)
+            critic_loss = 0.5 * sum(((q - target_q) ** 2).mean(0).sum() for q in current_q)
+            critic_losses.append(critic_loss.item())
+            self.critic.optimizer.zero_grad()
+            critic_loss.backward()
+            self.critic.optimizer.step()
+
+            # J_pi = sum_i E[alpha log pi(a_i | o_i) - min_k Q_k,i(o, a)], a ~ pi for every agent.
+            # The critic's updated heads run on the embedding computed above (detached): one HGAT
+            # pass of the critic per update instead of two.
+            q_pi = torch.min(torch.stack(self.critic.q_values(embeddings.detach(), actions_pi)), dim=0).values
+            actor_loss = (ent_coef * log_prob - q_pi).mean(0).sum()
+            actor_losses.append(actor_loss.item())
+            self.actor.optimizer.zero_grad()
+            actor_loss.backward()
+            self.actor.optimizer.step()
+
+            if not (np.isfinite(critic_losses[-1]) and np.isfinite(actor_losses[-1])):
+                raise FloatingPointError(
+                    f"HGATSAC diverged at update {self._n_updates + gradient_step}: critic loss "
+                    f"{critic_losses[-1]}, actor loss {actor_losses[-1]}; lower the learning rate or "
+                    "normalise rewards (VecNormalize)"
+                )
+            if gradient_step % self.target_update_interval == 0:
+                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/ent_coef", np.mean(ent_coefs))
+        self.logger.record("train/actor_loss", np.mean(actor_losses))
+        self.logger.record("train/critic_loss", np.mean(critic_losses))
+        if ent_coef_losses:
+            self.logger.record("train/ent_coef_loss", np.mean(ent_coef_losses))
+
+    @classmethod
+    def load(  # type: ignore[override]
+        cls,
+        path: str | pathlib.Path | io.BufferedIOBase,
+        env: GymEnv | ParallelEnv | None = None,
+        device: torch.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs: Any,
+    ) -> HGATSAC:
+        """SB3's ``load``; an env with another team size (other entity counts, same groups and
+        features) is accepted and the weights carry over unchanged. Another task is refused."""
+        if env is not None:
+            env = as_team_vec_env(env)
+            check_team_env(env)
+            data, _, _ = load_from_zip_file(path, device=device, load_data=True)
+            saved, new = layout_of(data["observation_space"]), layout_of(env.observation_space)
+            if saved is None or not saved.is_compatible(new):
+                raise ValueError(
+                    f"this model was trained on observations {data['observation_space']} but the env gives "
+                    f"{env.observation_space}: a model transfers across team sizes (entity counts), not "
+                    "across tasks with other groups or feature sizes"
+                )
+            if data["action_space"] != env.action_space:
+                raise ValueError(f"the model acts in {data['action_space']}, the env expects {env.action_space}")
+            custom_objects = {**(custom_objects or {}), "observation_space": env.observation_space}
+        return super().load(path, env, device, custom_objects, print_system_info, force_reset, **kwargs)
