@@ -36,7 +36,7 @@ from sb3_hgat.vec_env import MultiAgentVecEnv
 
 def as_team_vec_env(env: Any) -> VecEnv:
     """A PettingZoo parallel env (MPE2 or one with GraphBox spaces) -> a monitored team VecEnv;
-    a VecEnv passes through (monitored if it is not yet). Anything else: a clear error."""
+    a team VecEnv passes through (monitored if it is not yet). Anything else: a clear error."""
     if isinstance(env, AECEnv):
         raise TypeError(
             f"{type(env).__name__} is a PettingZoo AEC env; HGATSAC needs a parallel one "
@@ -55,6 +55,7 @@ def as_team_vec_env(env: Any) -> VecEnv:
             f"HGATSAC needs a team VecEnv (envs.make_vec_env(...), sb3_hgat.MultiAgentVecEnv) or a "
             f"PettingZoo parallel MPE2 env, got {type(env).__name__}"
         )
+    check_team_env(env)
     if not _has_vec_monitor(env):
         env = VecMonitor(env)
     return env
@@ -174,7 +175,6 @@ class HGATSAC(SAC):
             )
         if env is not None:
             env = as_team_vec_env(env)
-            check_team_env(env)
         super().__init__(
             policy,
             env,
@@ -310,7 +310,6 @@ class HGATSAC(SAC):
         features) is accepted and the weights carry over unchanged. Another task is refused."""
         if env is not None:
             env = as_team_vec_env(env)
-            check_team_env(env)
             data, _, _ = load_from_zip_file(path, device=device, load_data=True)
             saved, new = layout_of(data["observation_space"]), layout_of(env.observation_space)
             if saved is None or not saved.is_compatible(new):

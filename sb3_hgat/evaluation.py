@@ -1,0 +1,88 @@
+"""The paper's metrics: success rate (S%), mean episode length of successful episodes (MEL), return.
+
+An episode is one game's (the team's), not one agent's: it succeeds when the task's success rule
+holds (``info["is_success"]`` on its last step), and its return is the sum over steps of the
+team's mean reward.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnv
+
+Policy = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Metrics over ``n_episodes`` team episodes (MEL over the successful ones only; NaN if none)."""
+
+    n_episodes: int
+    success_rate: float
+    success_std: float
+    mel: float
+    mel_std: float
+    mean_return: float
+    return_std: float
+    mean_length: float
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+    def __str__(self) -> str:
+        return (
+            f"S% {100 * self.success_rate:.1f}  MEL {self.mel:.2f} ± {self.mel_std:.2f}  "
+            f"return {self.mean_return:.2f} ± {self.return_std:.2f}  ({self.n_episodes} episodes)"
+        )
+
+
+def evaluate(model: Any, env: VecEnv, n_episodes: int = 100, deterministic: bool = True) -> Evaluation:
+    """Run ``model`` (anything with SB3's ``predict``, or a callable obs -> actions) on a team VecEnv.
+
+    Each game plays ``n_episodes / n_games`` episodes (the first games one more when it does not
+    divide), so short episodes are not over-counted, as in SB3's ``evaluate_policy``.
+    """
+    n_agents = int(getattr(env, "n_agents", 0))
+    if n_agents < 1:
+        raise ValueError("evaluate() needs a team VecEnv with n_agents (envs.make_vec_env builds one)")
+    if n_episodes < 1:
+        raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
+    n_games = env.num_envs // n_agents
+    targets = np.array([(n_episodes + g) // n_games for g in range(n_games)])
+    if hasattr(model, "predict"):
+        policy: Policy = lambda obs: model.predict(obs, deterministic=deterministic)[0]  # noqa: E731
+    else:
+        policy = model
+    counts = np.zeros(n_games, dtype=int)
+    returns, lengths, successes = [], [], []
+    running_return = np.zeros(n_games)
+    running_length = np.zeros(n_games, dtype=int)
+    obs = env.reset()
+    while (counts < targets).any():
+        obs, rewards, dones, infos = env.step(policy(obs))
+        running_return += rewards.reshape(n_games, n_agents).mean(1)
+        running_length += 1
+        for g in np.flatnonzero(dones.reshape(n_games, n_agents)[:, 0]):
+            if counts[g] < targets[g]:
+                returns.append(running_return[g])
+                lengths.append(running_length[g])
+                successes.append(bool(infos[g * n_agents].get("is_success", False)))
+                counts[g] += 1
+            running_return[g] = 0.0
+            running_length[g] = 0
+    returns, lengths, successes = np.array(returns), np.array(lengths), np.array(successes)
+    won = lengths[successes]
+    return Evaluation(
+        n_episodes=len(returns),
+        success_rate=float(successes.mean()),
+        success_std=float(successes.std()),
+        mel=float(won.mean()) if won.size else float("nan"),
+        mel_std=float(won.std()) if won.size else float("nan"),
+        mean_return=float(returns.mean()),
+        return_std=float(returns.std()),
+        mean_length=float(lengths.mean()),
+    )

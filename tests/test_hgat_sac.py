@@ -1,0 +1,148 @@
+"""HGATSAC: the team critic, the team buffer, runs on every task, seeding, save/load, transfer, errors."""
+
+import numpy as np
+import pytest
+import torch
+from conftest import TINY
+from gymnasium import spaces
+from mpe2 import simple_spread_v3
+from pettingzoo import ParallelEnv
+
+from envs import TASKS, make_vec_env
+from sb3_hgat import HGATSAC, MultiAgentReplayBuffer
+from sb3_hgat.layout import EntityGroup, EntityLayout, GraphBox
+
+
+def tiny_model(env, **kwargs):
+    policy_kwargs = {**TINY, **kwargs.pop("policy_kwargs", {})}
+    defaults = {"learning_starts": 200, "batch_size": 64, "seed": 0}
+    return HGATSAC("MlpPolicy", env, policy_kwargs=policy_kwargs, **{**defaults, **kwargs})
+
+
+@pytest.mark.parametrize("critic", ["central", "local"])
+def test_a_teammates_action_changes_q_only_under_the_central_critic(critic):
+    model = tiny_model(make_vec_env("navigation", 3, n_envs=2, seed=0), policy_kwargs={"critic": critic})
+    obs = torch.as_tensor(model.env.reset()).view(2, 3, -1)
+    actions = torch.zeros(2, 3, 5)
+    q_before = model.critic(obs, actions)[0]
+    actions[:, 2] = 0.9  # agent 2's action only
+    q_after = model.critic(obs, actions)[0]
+    assert q_before.shape == (2, 3, 1)
+    changed = not torch.allclose(q_before[:, 0], q_after[:, 0])
+    assert changed == (critic == "central")
+    assert not torch.allclose(q_before[:, 2], q_after[:, 2])  # its own action always matters
+
+
+def test_sampled_team_batch_equals_what_was_stored():
+    layout = EntityLayout(2, (EntityGroup("agents", 1, 3),))
+    n_games, n_agents = 4, 2
+    buffer = MultiAgentReplayBuffer(
+        100, GraphBox(layout), spaces.Box(-1, 1, (2,)), device="cpu", n_envs=n_games * n_agents, n_agents=n_agents
+    )
+    rng = np.random.default_rng(0)
+    stored = []
+    for t in range(10):
+        obs = rng.normal(size=(8, layout.flat_dim)).astype(np.float32)
+        next_obs = rng.normal(size=(8, layout.flat_dim)).astype(np.float32)
+        actions = rng.uniform(-1, 1, size=(8, 2)).astype(np.float32)
+        rewards = rng.normal(size=8).astype(np.float32)
+        dones = np.zeros(8, dtype=bool)
+        infos = [{} for _ in range(8)]
+        if t == 5:  # game 1 ends by time-out, game 2 by termination
+            dones[2:6] = True
+            for slot in (2, 3):
+                infos[slot]["TimeLimit.truncated"] = True
+        buffer.add(obs, next_obs, actions, rewards, dones, infos)
+        stored.append((obs, next_obs, actions, rewards))
+    batch = buffer.team_samples(np.array([3, 5, 5]), np.array([2, 1, 2]))
+    assert batch.observations.shape == (3, 2, layout.flat_dim) and batch.rewards.shape == (3, 2, 1)
+    np.testing.assert_array_equal(batch.observations[0].numpy(), stored[3][0][4:6])
+    np.testing.assert_array_equal(batch.next_observations[1].numpy(), stored[5][1][2:4])
+    np.testing.assert_array_equal(batch.actions[2].numpy(), stored[5][2][4:6])
+    np.testing.assert_array_equal(batch.rewards[2, :, 0].numpy(), stored[5][3][4:6])
+    assert batch.dones[:, :, 0].tolist() == [[0, 0], [0, 0], [1, 1]]  # a time-out is not a terminal
+    assert buffer.sample(64).observations.shape == (32, 2, layout.flat_dim)  # 64 agent rows = 32 teams
+    with pytest.raises(ValueError, match="optimize_memory_usage"):
+        MultiAgentReplayBuffer(100, GraphBox(layout), spaces.Box(-1, 1, (2,)), n_envs=8, optimize_memory_usage=True)
+    with pytest.raises(ValueError, match="multiple of n_agents"):
+        MultiAgentReplayBuffer(100, GraphBox(layout), spaces.Box(-1, 1, (2,)), n_envs=7, n_agents=2)
+
+
+@pytest.mark.parametrize("task", list(TASKS))
+def test_learn_gives_finite_losses_on_every_task(task):
+    model = tiny_model(make_vec_env(task, n_envs=2, seed=0))
+    model.learn(3_000)
+    model.train(2, 64)
+    values = model.logger.name_to_value
+    for key in ("train/critic_loss", "train/actor_loss", "train/ent_coef"):
+        assert np.isfinite(values[key]), key
+
+
+def test_same_seed_gives_identical_parameters():
+    def run():
+        model = tiny_model(make_vec_env("pursuit", 2, n_envs=2), seed=3).learn(600)
+        return torch.nn.utils.parameters_to_vector(model.policy.parameters())
+
+    first, second = run(), run()
+    torch.testing.assert_close(first, second, rtol=0, atol=0)
+
+
+def test_save_load_round_trip_keeps_predictions_and_constructor_arguments(tmp_path):
+    env = make_vec_env("line", 3, n_envs=2, seed=0)
+    model = tiny_model(env, policy_kwargs={"critic": "local", "share_features_extractor": True}).learn(400)
+    obs = env.reset()
+    expected = model.predict(obs, deterministic=True)[0]
+    model.save(tmp_path / "line3")
+    loaded = HGATSAC.load(tmp_path / "line3", env=env)
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], expected)
+    assert loaded.policy.critic_type == "local" and loaded.policy.share_features_extractor
+    assert HGATSAC.load(tmp_path / "line3").n_agents == 3  # an env is optional
+    loaded.learn(100)  # and training goes on
+
+
+def test_transfer_from_3_to_5_agents_keeps_every_weight(tmp_path):
+    model = tiny_model(make_vec_env("navigation", 3, n_envs=2, seed=0)).learn(300)
+    model.save(tmp_path / "nav3")
+    bigger = make_vec_env("navigation", 5, n_envs=2, seed=0)
+    moved = HGATSAC.load(tmp_path / "nav3", env=bigger)
+    assert moved.n_agents == 5
+    for (name, a), (_, b) in zip(model.policy.state_dict().items(), moved.policy.state_dict().items()):
+        torch.testing.assert_close(a, b, msg=name)
+    actions, _ = moved.predict(bigger.reset(), deterministic=True)
+    assert actions.shape == (10, 5)
+    moved.learn(300)  # fine-tuning on the bigger team works
+    with pytest.raises(ValueError, match="transfers across team sizes.*not across tasks"):
+        HGATSAC.load(tmp_path / "nav3", env=make_vec_env("pursuit", 3, n_envs=1))
+
+
+def test_a_raw_mpe2_parallel_env_is_accepted():
+    model = tiny_model(simple_spread_v3.parallel_env(N=3, continuous_actions=True), learning_starts=50)
+    assert model.n_agents == 3
+    model.learn(300)
+
+
+class NotMPE(ParallelEnv):
+    possible_agents = ["a", "b"]
+
+    def observation_space(self, agent):
+        return spaces.Box(-1, 1, (3,))
+
+    def action_space(self, agent):
+        return spaces.Box(-1, 1, (2,))
+
+
+def test_envs_it_cannot_handle_get_a_clear_error():
+    with pytest.raises(ValueError, match="discrete actions.*continuous_actions=True"):
+        HGATSAC("MlpPolicy", simple_spread_v3.parallel_env(N=3))
+    with pytest.raises(TypeError, match="is not an MPE2 env"):
+        HGATSAC("MlpPolicy", NotMPE())
+    with pytest.raises(TypeError, match="AEC env"):
+        HGATSAC("MlpPolicy", simple_spread_v3.env(N=3, continuous_actions=True))
+    with pytest.raises(TypeError, match="cannot build a team env from the id"):
+        HGATSAC("MlpPolicy", "Pendulum-v1")
+    from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
+
+    with pytest.raises(ValueError, match="has no n_agents"):
+        HGATSAC("MlpPolicy", sb3_make_vec_env("Pendulum-v1"))
+    with pytest.raises(ValueError, match="n-step"):
+        HGATSAC("MlpPolicy", make_vec_env("navigation", 2, n_envs=1), n_steps=3)
