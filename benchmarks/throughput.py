@@ -1,9 +1,12 @@
-"""Throughput: agent-steps per second of the env layer, against SuperSuit and a bare MPE2 loop.
+"""Throughput, measured as ratios against baselines run in the same process, on one thread.
 
-    python -m benchmarks.throughput env [--seconds 2]
+    python -m benchmarks.throughput env [--seconds 2]     # -> benchmarks/results/env_throughput.md
+    python -m benchmarks.throughput train [--steps 20]    # -> benchmarks/results/train_throughput.md
 
-All three step ``simple_spread_v3`` (navigation) with the same continuous random actions in one
-process, one torch/BLAS thread. Writes ``benchmarks/results/env_throughput.md``.
+``env``: agent-steps per second of the env layer vs the SuperSuit recipe vs a bare MPE2 loop, all
+stepping ``simple_spread_v3`` (navigation) with the same continuous random actions.
+``train``: gradient steps per second of HGATSAC vs SB3's ``SAC("MlpPolicy")`` on the same VecEnv,
+the same replay contents and the same batch size (agent rows).
 """
 
 from __future__ import annotations
@@ -94,24 +97,82 @@ def env_table(seconds: float) -> str:
     )
 
 
+def gradient_steps_per_second(model, steps: int, batch_size: int) -> float:
+    model.train(2, batch_size)  # warm-up
+    start = time.perf_counter()
+    model.train(steps, batch_size)
+    return steps / (time.perf_counter() - start)
+
+
+def train_table(steps: int, batch_size: int = 1024) -> str:
+    from stable_baselines3 import SAC
+
+    from envs import make_vec_env
+    from sb3_hgat import HGATSAC
+
+    rows = []
+    for n_agents in (3, 15):
+        env = make_vec_env("navigation", n_agents, n_envs=8, seed=0)
+        rates = {}
+        for name, cls in (("HGATSAC", HGATSAC), ("SAC", SAC)):
+            model = cls("MlpPolicy", env, seed=0, learning_starts=0, batch_size=batch_size)
+            model.learn(2 * batch_size)  # fill the replay buffer with real transitions
+            rates[name] = gradient_steps_per_second(model, steps, batch_size)
+        rows.append(
+            f"| {n_agents} | {batch_size} | {rates['HGATSAC']:.2f} | {rates['SAC']:.2f} "
+            f"| {rates['SAC'] / rates['HGATSAC']:.1f} |"
+        )
+        print(rows[-1], flush=True)
+    return "\n".join(
+        [
+            "| N | batch (agent rows) | HGATSAC steps/s | SB3 SAC steps/s | HGATSAC step cost / SAC step cost |",
+            "|---|---|---|---|---|",
+            *rows,
+        ]
+    )
+
+
 def machine() -> str:
     return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("part", choices=["env"], help="what to measure")
-    parser.add_argument("--seconds", type=float, default=2.0, help="timing window per cell")
+    parser.add_argument("part", choices=["env", "train"], help="what to measure")
+    parser.add_argument("--seconds", type=float, default=2.0, help="env: timing window per cell")
+    parser.add_argument("--steps", type=int, default=20, help="train: gradient steps timed per cell")
     args = parser.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     import torch
 
     torch.set_num_threads(1)
-    table = env_table(args.seconds)
     RESULTS.mkdir(exist_ok=True)
+    if args.part == "train":
+        write_train(args.steps, torch.get_num_threads())
+    else:
+        write_env(args.seconds)
+
+
+def write_train(steps: int, threads: int) -> None:
+    table = train_table(steps)
+    text = f"""# Training throughput: gradient steps per second, HGATSAC vs SB3 SAC
+
+Machine: {machine()}; torch {threads} thread(s). Command: `python -m benchmarks.throughput train --steps {steps}`.
+Navigation, 8 games, both algorithms on their defaults (HGATSAC: HGAT 128-dim, 4 heads, 3 hops,
+central attention critic, [128, 128] heads; SAC: [256, 256] MLPs), the same batch of 1024 agent
+rows (HGATSAC: 1024 // N whole teams), replay filled with 2048 real agent-steps first.
+
+{table}
+"""
+    (RESULTS / "train_throughput.md").write_text(text)
+    print(text)
+
+
+def write_env(seconds: float) -> None:
+    table = env_table(seconds)
     text = f"""# Env throughput: agent-steps per second on navigation (simple_spread_v3)
 
-Machine: {machine()}; one thread. Command: `python -m benchmarks.throughput env --seconds {args.seconds}`.
+Machine: {machine()}; one thread. Command: `python -m benchmarks.throughput env --seconds {seconds}`.
 Random continuous actions; games reset at the end of each 25-step episode. Ratios > 1 are faster
 than a bare MPE2 loop (`parallel_env.step` per game, MPE2's own observations, no SB3 bookkeeping).
 sb3_hgat builds graph observations, checks success and fills SB3's infos, but steps MPE2's world
