@@ -32,3 +32,29 @@ class NavigationEnv(MPEGraphEnv):
         agents, landmarks = self.pos[:n], self.pos[n:]
         dist = np.linalg.norm(landmarks[:, None, :] - agents[None, :, :], axis=-1)  # (L, A)
         return bool((dist.min(axis=1) < COVER_RADIUS).all())
+
+
+def scripted_navigation(observations: np.ndarray, n_agents: int, gain: float = 4.0, damping: float = 1.0) -> np.ndarray:
+    """A controller that knows every position: each game's agents take their Hungarian-assigned
+    landmarks and brake on arrival. ``observations (games * n_agents, D)`` -> actions ``(..., 5)``.
+
+    It shows the task is solvable and checks the metric code (its S% is near 100)."""
+    from scipy.optimize import linear_sum_assignment
+
+    from sb3_hgat.layout import EntityGroup, EntityLayout
+
+    layout = EntityLayout(4, (EntityGroup("agents", n_agents - 1, 4), EntityGroup("landmarks", n_agents, 4)))
+    own, groups = layout.unpack(observations)
+    pos, vel = own[:, :2], own[:, 2:]
+    landmarks = pos[:, None, :] + groups["landmarks"].features[..., :2]  # absolute, (A, L, 2)
+    targets = np.empty_like(pos)
+    for game in range(len(observations) // n_agents):  # one small assignment per game
+        rows = slice(game * n_agents, (game + 1) * n_agents)
+        dist = np.linalg.norm(pos[rows, None, :] - landmarks[rows][0][None], axis=-1)
+        agent, landmark = linear_sum_assignment(dist)
+        targets[rows][agent] = landmarks[rows][0][landmark]
+    force = np.clip(gain * (targets - pos) - damping * vel, -1, 1)
+    action = np.zeros((len(observations), 5), dtype=np.float32)
+    action[:, 1], action[:, 2] = np.maximum(-force[:, 0], 0), np.maximum(force[:, 0], 0)
+    action[:, 3], action[:, 4] = np.maximum(-force[:, 1], 0), np.maximum(force[:, 1], 0)
+    return action

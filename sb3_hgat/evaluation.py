@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv
 
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -86,3 +87,42 @@ def evaluate(model: Any, env: VecEnv, n_episodes: int = 100, deterministic: bool
         return_std=float(returns.std()),
         mean_length=float(lengths.mean()),
     )
+
+
+class TeamEvalCallback(BaseCallback):
+    """Evaluate every ``eval_freq`` agent-steps; log ``eval/success_rate``, ``eval/mel``,
+    ``eval/mean_return`` to SB3's logger (TensorBoard shows them) and optionally stop training
+    once the success rate reaches ``success_threshold``.
+    """
+
+    def __init__(
+        self,
+        eval_env: VecEnv,
+        eval_freq: int = 10_000,
+        n_eval_episodes: int = 100,
+        success_threshold: float | None = None,
+        verbose: int = 0,
+    ) -> None:
+        super().__init__(verbose)
+        self.eval_env = eval_env
+        self.eval_freq = eval_freq
+        self.n_eval_episodes = n_eval_episodes
+        self.success_threshold = success_threshold
+        self.history: list[tuple[int, Evaluation]] = []
+        self._next = eval_freq
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps < self._next:
+            return True
+        self._next += self.eval_freq
+        result = evaluate(self.model, self.eval_env, self.n_eval_episodes)
+        self.history.append((self.num_timesteps, result))
+        self.logger.record("eval/success_rate", result.success_rate)
+        self.logger.record("eval/mean_return", result.mean_return)
+        self.logger.record("eval/mean_ep_length", result.mean_length)
+        if result.success_rate > 0:
+            self.logger.record("eval/mel", result.mel)
+        self.logger.dump(self.num_timesteps)
+        if self.verbose:
+            print(f"eval at {self.num_timesteps} agent-steps: {result}")
+        return self.success_threshold is None or result.success_rate < self.success_threshold

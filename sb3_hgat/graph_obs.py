@@ -86,31 +86,46 @@ class GraphObservation:
         self.layout = EntityLayout(SELF_FEATURES, tuple(specs))
         self._slices = self.layout._offsets()
 
+    def _visible(self, name: str, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Entity indices (A, k), relative positions (A, k, 2) and visibility (A, k) of one group,
+        in the order the observation lists them."""
+        index = self._index[name]  # (A, K)
+        rel = pos[index] - pos[self.observers][:, None, :]
+        visible = np.ones(index.shape, dtype=bool)
+        k = self._k[name]
+        if self.radius is not None or k is not None:
+            dist = np.sqrt((rel**2).sum(-1))  # (A, K)
+            if self.radius is not None:
+                visible = dist <= self.radius
+            if k is not None:
+                order = np.argsort(np.where(visible, dist, np.inf), axis=1, kind="stable")[:, :k]
+                index = np.take_along_axis(index, order, axis=1)
+                rel = np.take_along_axis(rel, order[..., None], axis=1)
+                visible = np.take_along_axis(visible, order, axis=1)
+        return index, rel, visible
+
+    def entity_indices(self, pos: np.ndarray) -> dict[str, np.ndarray]:
+        """Per group, ``(A, max_entities)`` indices into ``world.entities`` of what each observer's
+        observation slot holds, -1 where the slot is padding or hidden (for drawing attention)."""
+        out = {}
+        for group, *_ in self._slices:
+            index, _, visible = self._visible(group.name, pos)
+            padded = np.full((len(self.observers), group.max_entities), -1, dtype=np.int64)
+            padded[:, : index.shape[1]] = np.where(visible, index, -1)
+            out[group.name] = padded
+        return out
+
     def observe(self, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
         """Flat observations ``(n_observers, flat_dim)`` from entity states ``pos, vel (E, 2)``."""
         n = len(self.observers)
         out = np.zeros((n, self.layout.flat_dim), dtype=np.float32)
-        own_pos = pos[self.observers]  # (A, 2)
-        out[:, 0:2] = own_pos
+        out[:, 0:2] = pos[self.observers]
         out[:, 2:4] = vel[self.observers]
         for group, f0, m0, _ in self._slices:
-            index = self._index[group.name]  # (A, K)
-            rel = pos[index] - own_pos[:, None, :]  # (A, K, 2)
-            ent_vel = vel[index]
-            visible = np.ones(index.shape, dtype=bool)
-            if self.radius is not None or self._k[group.name] is not None:
-                dist = np.sqrt((rel**2).sum(-1))  # (A, K)
-                if self.radius is not None:
-                    visible = dist <= self.radius
-                k = self._k[group.name]
-                if k is not None:
-                    order = np.argsort(np.where(visible, dist, np.inf), axis=1, kind="stable")[:, :k]
-                    rel = np.take_along_axis(rel, order[..., None], axis=1)
-                    ent_vel = np.take_along_axis(ent_vel, order[..., None], axis=1)
-                    visible = np.take_along_axis(visible, order, axis=1)
+            index, rel, visible = self._visible(group.name, pos)
             features = out[:, f0:m0].reshape(n, group.max_entities, ENTITY_FEATURES)
-            shown = rel.shape[1]
+            shown = index.shape[1]
             features[:, :shown, :2] = rel * visible[..., None]
-            features[:, :shown, 2:] = ent_vel * visible[..., None]
+            features[:, :shown, 2:] = vel[index] * visible[..., None]
             out[:, m0 : m0 + shown] = visible
         return out

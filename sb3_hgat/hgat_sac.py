@@ -295,6 +295,12 @@ class HGATSAC(SAC):
         if ent_coef_losses:
             self.logger.record("train/ent_coef_loss", np.mean(ent_coef_losses))
 
+    def learn(self, total_timesteps: int, callback: Any = None, log_interval: int = 4, **kwargs: Any) -> HGATSAC:
+        """SB3's ``learn``; ``log_interval`` counts episodes of each game, not of each agent slot
+        (SB3 would count every slot's episode and log ``n_envs`` times per round)."""
+        slot_interval = log_interval * self.n_envs if log_interval else log_interval
+        return super().learn(total_timesteps, callback=callback, log_interval=slot_interval, **kwargs)
+
     @classmethod
     def load(  # type: ignore[override]
         cls,

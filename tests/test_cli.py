@@ -1,0 +1,137 @@
+"""The sb3-hgat command line end to end, on tiny budgets and networks."""
+
+import json
+
+import imageio.v2 as imageio
+import pytest
+import torch
+import yaml
+
+from envs import make_vec_env
+from sb3_hgat import HGATSAC
+from sb3_hgat.cli import DEFAULTS, carry_over, load_hyperparams, main, play_episode
+
+TINY = {
+    "n_envs": 2,
+    "eval_episodes": 4,
+    "eval_freq": 400,
+    "algorithm": {
+        "learning_starts": 200,
+        "batch_size": 64,
+        "policy_kwargs": {"net_arch": [16], "features_extractor_kwargs": {"embed_dim": 16, "n_heads": 2, "hops": 1}},
+    },
+}
+
+
+@pytest.fixture
+def tiny_yaml(tmp_path):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(TINY))
+    return str(path)
+
+
+@pytest.fixture
+def trained(tmp_path, tiny_yaml):
+    out = tmp_path / "nav"
+    argv = ["train", "--timesteps", "800", "--hyperparams", tiny_yaml, "--out", str(out), "--no-progress-bar"]
+    assert main(argv) == 0
+    return out
+
+
+def test_train_writes_every_artefact_and_its_hyperparams_reload(capsys, trained, tmp_path):
+    assert (trained / "model.zip").is_file()
+    assert sorted(p.name for p in (trained / "checkpoints").iterdir()) == ["model_396_steps.zip", "model_792_steps.zip"]
+    assert any((trained / "tb").rglob("events.out.tfevents.*"))
+    summary = json.loads((trained / "evaluation.json").read_text())
+    assert summary["n_episodes"] == 4 and summary["task"] == "navigation" and len(summary["history"]) == 2
+    assert "S% = " in capsys.readouterr().out
+    saved = yaml.safe_load((trained / "hyperparams.yaml").read_text())
+    assert saved["timesteps"] == 800 and saved["algorithm"]["batch_size"] == 64
+    assert load_hyperparams(str(trained / "hyperparams.yaml")) == saved  # reloadable as it is
+    again = tmp_path / "again"
+    assert (
+        main(
+            [
+                "train",
+                "--hyperparams",
+                str(trained / "hyperparams.yaml"),
+                "--timesteps",
+                "300",
+                "--out",
+                str(again),
+                "--no-progress-bar",
+            ]
+        )
+        == 0
+    )
+    assert HGATSAC.load(again / "model.zip").policy.actor.features_extractor.hgat.embed_dim == 16
+
+
+def test_evaluate_a_saved_model_also_on_another_team_size(trained, tmp_path, capsys):
+    assert main(["evaluate", str(trained / "model.zip"), "--episodes", "6", "--json", str(tmp_path / "e.json")]) == 0
+    assert json.loads((tmp_path / "e.json").read_text())["n_episodes"] == 6
+    assert main(["evaluate", str(trained / "model.zip"), "--episodes", "4", "--n-agents", "4"]) == 0
+    assert "navigation with 4 agents" in capsys.readouterr().out
+
+
+def test_render_writes_one_frame_per_step(trained, tmp_path):
+    gif = tmp_path / "episode.gif"
+    assert main(["render", str(trained / "model.zip"), "--out", str(gif), "--seed", "3"]) == 0
+    frames = imageio.mimread(gif)
+    model = HGATSAC.load(trained / "model.zip")
+    _, length = play_episode(model, {**DEFAULTS, **model.task_config}, 3)
+    assert len(frames) == length and frames[0].shape[-1] in (3, 4)
+
+
+def test_attention_writes_a_png(trained, tmp_path):
+    png = tmp_path / "attention.png"
+    assert main(["attention", str(trained / "model.zip"), "--out", str(png), "--step", "3"]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_curriculum_carries_the_weights_across_team_sizes(tmp_path, tiny_yaml):
+    model = HGATSAC(
+        "MlpPolicy", make_vec_env("line", 3, n_envs=1), seed=0, policy_kwargs=TINY["algorithm"]["policy_kwargs"]
+    )
+    model.task_config = {"task": "line", "n_agents": 3, "env_kwargs": {}}
+    moved = carry_over(model, make_vec_env("line", 5, n_envs=1), tmp_path / "carry.zip")
+    assert moved.n_agents == 5 and moved.task_config["n_agents"] == 5
+    for a, b in zip(model.policy.parameters(), moved.policy.parameters()):
+        torch.testing.assert_close(a, b)
+    out = tmp_path / "curriculum"
+    argv = [
+        "curriculum",
+        "--task",
+        "line",
+        "--stages",
+        "3,4",
+        "--timesteps-per-stage",
+        "400",
+        "--eval-episodes",
+        "4",
+        "--hyperparams",
+        tiny_yaml,
+        "--out",
+        str(out),
+        "--no-progress-bar",
+    ]
+    assert main(argv) == 0
+    report = json.loads((out / "curriculum.json").read_text())
+    assert [row["stage"] for row in report["stages"]] == [3, 4] and report["scratch"]["n_agents"] == 4
+    assert HGATSAC.load(out / "stage-4" / "model.zip").n_agents == 4
+
+
+def test_user_errors_are_one_clear_line(trained, tmp_path, capsys):
+    assert main(["evaluate", str(tmp_path / "missing.zip")]) == 2
+    assert "model file" in capsys.readouterr().err
+    assert main(["evaluate", str(trained / "model.zip"), "--task", "pursuit", "--episodes", "2"]) == 2
+    assert "not across tasks" in capsys.readouterr().err
+    assert main(["train", "--task", "navigaton", "--no-progress-bar", "--out", str(tmp_path / "x")]) == 2
+    assert "known tasks: navigation, line, polygon, pursuit" in capsys.readouterr().err
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("learning_rat: 0.1\n")
+    assert main(["train", "--hyperparams", str(bad)]) == 2
+    assert "unknown settings ['learning_rat']" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:
+        main(["train", "--bogus"])
+    assert exit_info.value.code == 2

@@ -1,0 +1,77 @@
+"""The metric code, checked against policies whose answer is known and against a scripted env."""
+
+import numpy as np
+import pytest
+from gymnasium import spaces
+from stable_baselines3.common.vec_env import VecEnv
+
+from envs import make_vec_env
+from envs.navigation import scripted_navigation
+from sb3_hgat.evaluation import evaluate
+
+
+def test_a_controller_that_knows_every_position_succeeds_and_a_motionless_one_fails():
+    env = make_vec_env("navigation", 3, n_envs=20, seed=10_000)
+    scripted = evaluate(lambda obs: scripted_navigation(obs, 3), env, 100)
+    assert scripted.n_episodes == 100 and scripted.success_rate >= 0.95
+    assert 5 < scripted.mel < 20 and scripted.mel < scripted.mean_length + 1e-9
+    still = evaluate(lambda obs: np.zeros((len(obs), 5), dtype=np.float32), env, 100)
+    assert still.success_rate <= 0.02 and still.mean_length == 25
+    assert scripted.mean_return > still.mean_return
+
+
+class ScriptedEpisodes(VecEnv):
+    """One game of two agents whose episodes have known lengths, successes and rewards."""
+
+    def __init__(self, episodes):
+        self.n_agents = 2
+        super().__init__(2, spaces.Box(-1, 1, (1,)), spaces.Box(-1, 1, (1,)))
+        self.episodes, self.episode, self.t = episodes, 0, 0
+
+    def reset(self):
+        return np.zeros((2, 1), dtype=np.float32)
+
+    def step_async(self, actions):
+        pass
+
+    def step_wait(self):
+        length, success = self.episodes[self.episode % len(self.episodes)]
+        self.t += 1
+        done = self.t == length
+        infos = [{"is_success": success} if done else {} for _ in range(2)]
+        if done:
+            self.episode, self.t = self.episode + 1, 0
+        return self.reset(), np.array([1.0, 3.0], dtype=np.float32), np.array([done, done]), infos
+
+    def close(self):
+        pass
+
+    def get_attr(self, name, indices=None):
+        return [None, None]
+
+    def set_attr(self, *args, **kwargs):
+        pass
+
+    def env_method(self, *args, **kwargs):
+        return []
+
+    def env_is_wrapped(self, *args, **kwargs):
+        return [False, False]
+
+
+def test_mel_counts_successful_episodes_only():
+    env = ScriptedEpisodes([(3, True), (25, False), (5, True), (10, False)])
+    result = evaluate(lambda obs: np.zeros((2, 1)), env, 4)
+    assert result.n_episodes == 4 and result.success_rate == 0.5
+    assert result.mel == 4.0 and result.mel_std == 1.0  # episodes of 3 and 5 steps
+    assert result.mean_length == (3 + 25 + 5 + 10) / 4
+    assert result.mean_return == pytest.approx(2.0 * (3 + 25 + 5 + 10) / 4)  # team mean reward 2 per step
+    failed = evaluate(lambda obs: np.zeros((2, 1)), ScriptedEpisodes([(4, False)]), 3)
+    assert failed.success_rate == 0 and np.isnan(failed.mel)
+
+
+def test_evaluate_refuses_a_non_team_env():
+    from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
+
+    with pytest.raises(ValueError, match="team VecEnv"):
+        evaluate(lambda obs: obs, sb3_make_vec_env("Pendulum-v1"), 1)
