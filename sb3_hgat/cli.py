@@ -24,7 +24,7 @@ DEFAULTS: dict[str, Any] = {
     "task": "navigation",
     "n_agents": 3,
     "n_envs": 8,
-    "timesteps": 400_000,
+    "timesteps": 450_000,
     "seed": 0,
     "eval_episodes": 100,
     "eval_freq": 50_000,

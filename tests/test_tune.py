@@ -1,0 +1,200 @@
+"""Optuna tuning: studies complete, prune, survive NaNs and killed workers, and share storages."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import optuna
+import pytest
+import yaml
+from optuna.trial import TrialState
+
+from sb3_hgat.cli import main as sb3_hgat_main
+from tune.cli import main
+from tune.objective import Objective
+from tune.storage import open_storage
+from tune.worker import CAP_REACHED, run_worker
+
+TINY_BASE = {"n_envs": 2, "eval_episodes": 4}
+FINISHED = (TrialState.COMPLETE, TrialState.PRUNED)
+
+
+@pytest.fixture
+def base_yaml(tmp_path):
+    path = tmp_path / "base.yaml"
+    path.write_text(yaml.safe_dump(TINY_BASE))
+    return str(path)
+
+
+def tune_args(storage, name, base_yaml, n_trials=2, extra=()):
+    return [
+        "--task",
+        "navigation",
+        "--n-agents",
+        "2",
+        "--n-trials",
+        str(n_trials),
+        "--timesteps",
+        "300",
+        "--n-evaluations",
+        "2",
+        "--eval-episodes",
+        "4",
+        "--hyperparams",
+        base_yaml,
+        "--storage",
+        str(storage),
+        "--study-name",
+        name,
+        *extra,
+    ]
+
+
+def finished(storage, name):
+    study = optuna.load_study(study_name=name, storage=open_storage(str(storage)))
+    return study, study.get_trials(states=FINISHED)
+
+
+def test_a_two_trial_study_writes_best_yaml_that_train_takes(tmp_path, base_yaml):
+    storage = tmp_path / "study.db"
+    assert main(tune_args(storage, "nav2", base_yaml)) == 0
+    _, trials = finished(storage, "nav2")
+    assert len(trials) == 2
+    out = tmp_path / "report"
+    assert main(["report", "--storage", str(storage), "--study-name", "nav2", "--out", str(out)]) == 0
+    for name in ("report.md", "history.png", "best.yaml"):
+        assert (out / name).is_file(), name
+    best = yaml.safe_load((out / "best.yaml").read_text())
+    assert best["task"] == "navigation" and "hops" in best["algorithm"]["policy_kwargs"]["features_extractor_kwargs"]
+    argv = [
+        "train",
+        "--hyperparams",
+        str(out / "best.yaml"),
+        "--timesteps",
+        "200",
+        "--out",
+        str(tmp_path / "run"),
+        "--no-progress-bar",
+    ]
+    assert sb3_hgat_main(argv) == 0
+    assert (tmp_path / "run" / "model.zip").is_file()
+
+
+def test_the_plain_sac_baseline_is_tuned_the_same_way(tmp_path, base_yaml):
+    storage = tmp_path / "study.db"
+    assert main(tune_args(storage, "sac", base_yaml, n_trials=1, extra=["--algo", "sac"])) == 0
+    _, trials = finished(storage, "sac")
+    assert len(trials) == 1 and "embed_dim" not in trials[0].params
+
+
+def make_study(tmp_path, pruner=None):
+    return optuna.create_study(
+        storage=open_storage(str(tmp_path / "s.db")), study_name="s", direction="maximize", pruner=pruner
+    )
+
+
+def base_config():
+    from sb3_hgat.cli import DEFAULTS, deep_update
+
+    return deep_update(DEFAULTS, {**TINY_BASE, "n_agents": 2, "timesteps": 300})
+
+
+def test_a_pruner_set_to_prune_prunes(tmp_path):
+    study = make_study(tmp_path, pruner=optuna.pruners.ThresholdPruner(lower=1.5))  # no score reaches 1.5
+    run_worker(study, Objective(base_config(), n_evaluations=2), n_trials=2, log=lambda _: None)
+    assert [t.state for t in study.trials] == [TrialState.PRUNED, TrialState.PRUNED]
+    assert "pruned at" in study.trials[0].user_attrs["prune_reason"]
+
+
+def test_a_nan_or_raising_objective_fails_its_trial_and_the_study_goes_on(tmp_path):
+    study = make_study(tmp_path)
+    outcomes = iter([float("nan"), FloatingPointError("critic loss nan"), 0.5, 0.25])
+
+    def objective(trial):
+        trial.suggest_float("x", 0, 1)
+        outcome = next(outcomes)
+        if isinstance(outcome, Exception):
+            raise outcome
+        return outcome
+
+    run_worker(study, objective, n_trials=4, max_total_trials=10, log=lambda _: None)
+    assert [t.state for t in study.trials] == [
+        TrialState.FAIL,
+        TrialState.FAIL,
+        TrialState.COMPLETE,
+        TrialState.COMPLETE,
+    ]
+    assert study.trials[0].user_attrs["fail_reason"] == "objective returned nan"
+    assert "critic loss nan" in study.trials[1].user_attrs["fail_reason"]
+    assert study.best_value == 0.5
+
+
+def worker(storage, name, base_yaml, n_trials, extra=()):
+    args = tune_args(storage, name, base_yaml, n_trials, ["--max-total-trials", str(n_trials), *extra])
+    return subprocess.Popen([sys.executable, "-m", "tune", *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+
+
+def test_a_killed_worker_loses_no_finished_trial_and_the_study_resumes(tmp_path, base_yaml):
+    storage, n = tmp_path / "study.log", 4
+    proc = worker(storage, "resume", base_yaml, n)
+    deadline = time.time() + 120
+    while time.time() < deadline:  # kill it during a trial, after at least one finished
+        time.sleep(0.05)
+        if storage.exists():
+            study, done = finished(storage, "resume")
+            if done and study.get_trials(states=(TrialState.RUNNING,)):
+                break
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    _, before = finished(storage, "resume")
+    assert 1 <= len(before) < n
+    restarted = worker(storage, "resume", base_yaml, n)
+    assert restarted.wait(timeout=300) == 0, restarted.stdout.read().decode()
+    study, after = finished(storage, "resume")
+    assert len(after) == n
+    assert {t.number for t in before} <= {t.number for t in after}  # nothing finished was lost
+    dead = [t for t in study.trials if t.state == TrialState.FAIL]
+    assert len(dead) == 1 and "died mid-trial" in dead[0].user_attrs["fail_reason"]
+
+
+def two_workers_finish_exactly(storage, base_yaml, n):
+    procs = [worker(storage, "shared", base_yaml, n) for _ in range(2)]
+    for proc in procs:
+        assert proc.wait(timeout=300) == 0, proc.stdout.read().decode()
+    study, done = finished(storage, "shared")
+    assert len(done) == n
+    assert len({t.number for t in done}) == n and len({tuple(sorted(t.params.items())) for t in done}) == n
+    extra = [t for t in study.trials if t.state == TrialState.FAIL]
+    assert all(t.user_attrs.get("fail_reason") == CAP_REACHED for t in extra) and len(extra) <= 2
+
+
+def test_two_workers_on_one_journal_file_finish_exactly_n_trials(tmp_path, base_yaml):
+    two_workers_finish_exactly(tmp_path / "study.log", base_yaml, 4)
+
+
+def test_two_workers_on_postgresql_finish_exactly_n_trials(base_yaml):
+    url = os.environ.get("SB3_HGAT_POSTGRES_URL")
+    if not url:
+        pytest.skip("SB3_HGAT_POSTGRES_URL is not set (.ci/run sets it after starting PostgreSQL)")
+    storage = open_storage(url)
+    for summary in optuna.get_all_study_summaries(storage):
+        if summary.study_name == "shared":
+            optuna.delete_study(study_name="shared", storage=storage)
+    two_workers_finish_exactly(url, base_yaml, 4)
+
+
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["--task", "navigaton"], "task 'navigaton' is unknown"),
+        (["--storage", "foo://bar"], "bad storage URL"),
+        (["--storage", "postgresql://nobody@127.0.0.1:1/none"], "cannot reach the database"),
+        (["--storage", "study.txt"], "neither a journal file"),
+        (["report", "--study-name", "missing", "--out", "x", "--storage", "sqlite:///:memory:"], "no study 'missing'"),
+    ],
+)
+def test_bad_arguments_get_clear_errors(args, message, capsys):
+    assert main(args) == 2
+    assert message in capsys.readouterr().err

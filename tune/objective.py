@@ -1,0 +1,80 @@
+"""The objective: train what ``sb3-hgat train`` trains with sampled settings, evaluate at
+``n_evaluations`` points (reported to the pruner), and score by success rate, return breaking ties."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import optuna
+
+from sb3_hgat.cli import EVAL_SEED, algorithm_kwargs, deep_update, make_envs, new_model
+from sb3_hgat.evaluation import Evaluation, TeamEvalCallback
+from tune.search_space import SPACES
+
+
+def score(result: Evaluation) -> float:
+    """Success rate, plus less than one episode's worth (of up to 1000) of return to break ties."""
+    return result.success_rate + 1e-4 * math.tanh(result.mean_return / 100)
+
+
+class TrialEvalCallback(TeamEvalCallback):
+    """Report each evaluation to the trial; stop training when the pruner says so."""
+
+    def __init__(self, trial: optuna.Trial, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.trial = trial
+        self.pruned = False
+        self.last_score: float | None = None
+
+    def _on_step(self) -> bool:
+        evaluations = len(self.history)
+        keep_going = super()._on_step()
+        if len(self.history) > evaluations:
+            self.last_score = score(self.history[-1][1])
+            self.trial.report(self.last_score, self.num_timesteps)
+            if self.trial.should_prune():
+                self.pruned = True
+                return False
+        return keep_going
+
+
+class Objective:
+    """Train one trial's settings on ``base_config``'s task for ``timesteps`` agent-steps.
+
+    :param algo: ``"hgatsac"`` or ``"sac"`` (SB3's plain SAC with the same budget and SAC knobs).
+    """
+
+    def __init__(self, base_config: dict[str, Any], algo: str = "hgatsac", n_evaluations: int = 4) -> None:
+        if algo not in SPACES:
+            raise ValueError(f"algo {algo!r} is unknown; known: {', '.join(SPACES)}")
+        if n_evaluations < 1:
+            raise ValueError(f"n_evaluations must be >= 1, got {n_evaluations}")
+        self.base_config = base_config
+        self.algo = algo
+        self.n_evaluations = n_evaluations
+
+    def config(self, trial: optuna.Trial) -> dict[str, Any]:
+        return deep_update(self.base_config, SPACES[self.algo](trial))
+
+    def __call__(self, trial: optuna.Trial) -> float:
+        config = self.config(trial)
+        env = make_envs(config, seed=config["seed"] + trial.number)
+        eval_env = make_envs(config, n_envs=min(config["eval_episodes"], 50), seed=EVAL_SEED)
+        if self.algo == "hgatsac":
+            model = new_model(config, env, verbose=0)
+        else:
+            from stable_baselines3 import SAC
+
+            kwargs = algorithm_kwargs(config)
+            kwargs["policy_kwargs"] = {"net_arch": kwargs["policy_kwargs"]["net_arch"]}
+            model = SAC("MlpPolicy", env, seed=config["seed"], **kwargs)
+        eval_freq = max(1, config["timesteps"] // self.n_evaluations)
+        callback = TrialEvalCallback(trial, eval_env, eval_freq, config["eval_episodes"])
+        model.learn(config["timesteps"], callback=callback)
+        if callback.pruned:
+            raise optuna.TrialPruned(f"pruned at {model.num_timesteps} agent-steps")
+        if callback.last_score is None or not np.isfinite(callback.last_score):
+            raise FloatingPointError(f"no finite evaluation (last score {callback.last_score})")
+        return callback.last_score

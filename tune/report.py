@@ -1,0 +1,57 @@
+"""A study's summary: the best trials as a table, optimisation history and parameter importance as
+PNGs, and ``best.yaml``, which ``sb3-hgat train --hyperparams`` takes as it is."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import optuna
+import yaml
+from optuna.trial import TrialState
+
+from tune.objective import Objective
+
+
+def best_config(study: optuna.Study) -> dict:
+    """The best trial's settings, in the train YAML format, rebuilt from the study's base config."""
+    objective = Objective(study.user_attrs["base_config"], study.user_attrs.get("algo", "hgatsac"))
+    return objective.config(optuna.trial.FixedTrial(study.best_trial.params))
+
+
+def write_report(study: optuna.Study, out: Path, top: int = 10) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from optuna.visualization import matplotlib as optuna_plots
+
+    out.mkdir(parents=True, exist_ok=True)
+    complete = sorted(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)), key=lambda t: -t.value)
+    if not complete:
+        raise ValueError(f"study {study.study_name!r} has no completed trial yet")
+    counts = {state.name: len(study.get_trials(deepcopy=False, states=(state,))) for state in TrialState}
+    params = sorted({p for t in complete for p in t.params})
+    lines = [
+        f"# Study {study.study_name}",
+        "",
+        "Trials: " + ", ".join(f"{n} {name.lower()}" for name, n in counts.items() if n),
+        "",
+        "| trial | score | " + " | ".join(params) + " |",
+        "|---" * (len(params) + 2) + "|",
+    ]
+    for t in complete[:top]:
+        lines.append(f"| {t.number} | {t.value:.4f} | " + " | ".join(str(t.params.get(p, "")) for p in params) + " |")
+    failed = study.get_trials(deepcopy=False, states=(TrialState.FAIL,))
+    if failed:
+        lines += ["", "Failed trials:", *[f"- {t.number}: {t.user_attrs.get('fail_reason', '?')}" for t in failed]]
+    optuna_plots.plot_optimization_history(study).figure.savefig(out / "history.png", dpi=100, bbox_inches="tight")
+    plt.close("all")
+    try:
+        optuna_plots.plot_param_importances(study).figure.savefig(out / "importance.png", dpi=100, bbox_inches="tight")
+        lines += ["", "![history](history.png) ![importance](importance.png)"]
+    except (RuntimeError, ValueError, ZeroDivisionError) as error:  # too few or too uniform trials
+        lines += ["", "![history](history.png)", "", f"(no parameter importance: {error})"]
+    plt.close("all")
+    (out / "best.yaml").write_text(yaml.safe_dump(best_config(study), sort_keys=False))
+    (out / "report.md").write_text("\n".join(lines) + "\n")
+    return lines

@@ -1,0 +1,111 @@
+"""Where a study lives: an SQLite file (default), a journal file (several processes on one host),
+or an RDB URL such as PostgreSQL (workers on many machines)."""
+
+from __future__ import annotations
+
+import os
+import socket
+import threading
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import optuna
+from optuna.storages import BaseStorage, JournalStorage, RDBStorage
+from optuna.storages._heartbeat import BaseHeartbeat
+from optuna.storages.journal import JournalFileBackend
+from optuna.trial import TrialState
+
+DEFAULT_SQLITE = Path("runs") / "optuna.db"
+
+
+class StorageError(ValueError):
+    """A storage that cannot be opened: a bad URL, an unreachable database."""
+
+
+def open_storage(spec: str | None) -> BaseStorage:
+    """``None`` -> ``runs/optuna.db``; ``*.log`` -> journal file; ``*.db`` -> SQLite; ``URL`` -> RDB."""
+    if spec is None:
+        DEFAULT_SQLITE.parent.mkdir(parents=True, exist_ok=True)
+        spec = f"sqlite:///{DEFAULT_SQLITE}"
+    elif spec.endswith(".log"):
+        Path(spec).parent.mkdir(parents=True, exist_ok=True)
+        return JournalStorage(JournalFileBackend(spec))
+    elif "://" not in spec:
+        if not spec.endswith((".db", ".sqlite", ".sqlite3")):
+            raise StorageError(
+                f"storage {spec!r} is neither a journal file (*.log), an SQLite file (*.db) nor a URL "
+                "(sqlite:///..., postgresql://user@host/db)"
+            )
+        Path(spec).parent.mkdir(parents=True, exist_ok=True)
+        spec = f"sqlite:///{spec}"
+    try:
+        # heartbeats let a restarted worker fail the trials of a worker that was killed
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            return RDBStorage(spec, heartbeat_interval=30, grace_period=90)
+    except ImportError as error:
+        raise StorageError(f"storage {spec!r} needs a database driver: {error}") from error
+    except Exception as error:  # sqlalchemy's ArgumentError, OperationalError, ...
+        kind = type(error).__name__
+        first_line = str(error).strip().splitlines()[0] if str(error).strip() else kind
+        if "ArgumentError" in kind or "NoSuchModule" in kind:
+            raise StorageError(f"bad storage URL {spec!r}: {first_line}") from error
+        raise StorageError(f"cannot reach the database at {spec!r}: {first_line}") from error
+
+
+def mark_worker(trial: optuna.Trial) -> None:
+    """Record which process runs a trial, so a later worker on this host can tell it died."""
+    trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
+
+
+def fail_dead_workers_trials(study: optuna.Study) -> list[int]:
+    """Fail the RUNNING trials whose worker is gone: by heartbeat on RDB storages, by process id
+    for trials started on this host (journal files have no heartbeat). Returns their numbers."""
+    if isinstance(study._storage, RDBStorage):
+        optuna.storages.fail_stale_trials(study)
+    host = socket.gethostname()
+    failed = []
+    for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        worker = trial.user_attrs.get("worker", "")
+        name, _, pid = worker.rpartition(":")
+        if name == host and pid.isdigit() and not _alive(int(pid)):
+            study._storage.set_trial_user_attr(trial._trial_id, "fail_reason", f"worker {worker} died mid-trial")
+            study._storage.set_trial_state_values(trial._trial_id, TrialState.FAIL)
+            failed.append(trial.number)
+    return failed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+@contextmanager
+def heartbeat(study: optuna.Study, trial: optuna.Trial) -> Iterator[None]:
+    """Beat for ``trial`` while the block runs (Optuna only beats inside ``Study.optimize``)."""
+    storage = study._storage
+    interval = storage.get_heartbeat_interval() if isinstance(storage, BaseHeartbeat) else None
+    if not interval:
+        yield
+        return
+    stop = threading.Event()
+
+    def beat() -> None:
+        while not stop.is_set():
+            storage.record_heartbeat(trial._trial_id)
+            stop.wait(interval)
+
+    thread = threading.Thread(target=beat, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join()

@@ -1,0 +1,89 @@
+"""One tuning worker: joins (or creates) a study and runs trials until the study-wide cap.
+
+Any number of workers may share a study. The cap is exact: a trial is only run while fewer than
+``max_total_trials`` trials numbered before it are finished or running; one asked for beyond the
+cap is recorded as failed ("cap reached") and not run. Trials that raise or diverge are recorded
+as failed with their reason and the worker goes on; a worker killed mid-trial leaves its trial
+RUNNING until the next worker marks it failed, and every finished trial stays in the storage.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+
+import optuna
+from optuna.trial import TrialState
+
+from tune.storage import fail_dead_workers_trials, heartbeat, mark_worker
+
+FINISHED = (TrialState.COMPLETE, TrialState.PRUNED)
+CAP_REACHED = "cap reached"
+
+
+def samplers(seed: int | None) -> dict[str, optuna.samplers.BaseSampler]:
+    return {"tpe": optuna.samplers.TPESampler(seed=seed), "random": optuna.samplers.RandomSampler(seed=seed)}
+
+
+def pruners() -> dict[str, optuna.pruners.BasePruner]:
+    return {
+        "median": optuna.pruners.MedianPruner(n_startup_trials=2, n_warmup_steps=0),
+        "halving": optuna.pruners.SuccessiveHalvingPruner(),
+        "none": optuna.pruners.NopPruner(),
+    }
+
+
+def n_finished(study: optuna.Study) -> int:
+    return len(study.get_trials(deepcopy=False, states=FINISHED))
+
+
+def run_worker(
+    study: optuna.Study,
+    objective: Callable[[optuna.Trial], float],
+    n_trials: int,
+    max_total_trials: int | None = None,
+    log: Callable[[str], None] = print,
+) -> int:
+    """Run up to ``n_trials`` trials here (failed ones count), stopping when the study holds
+    ``max_total_trials`` finished ones (default: ``n_trials``). Returns the trials it ran."""
+    cap = n_trials if max_total_trials is None else max_total_trials
+    for number in fail_dead_workers_trials(study):
+        log(f"trial {number}: its worker died; marked failed")
+    done = 0
+    while done < n_trials and n_finished(study) < cap:
+        with warnings.catch_warnings():  # Optuna warns that heartbeats belong to optimize(); we beat ourselves
+            warnings.simplefilter("ignore", UserWarning)
+            trial = study.ask()
+        earlier = [
+            t
+            for t in study.get_trials(deepcopy=False, states=(*FINISHED, TrialState.RUNNING))
+            if t.number < trial.number
+        ]
+        if len(earlier) >= cap:
+            trial.set_user_attr("fail_reason", CAP_REACHED)
+            study.tell(trial, state=TrialState.FAIL)
+            break
+        mark_worker(trial)
+        try:
+            with heartbeat(study, trial):
+                value = objective(trial)
+        except optuna.TrialPruned as pruned:
+            trial.set_user_attr("prune_reason", str(pruned))
+            study.tell(trial, state=TrialState.PRUNED)
+            log(f"trial {trial.number}: pruned ({pruned})")
+        except Exception as error:  # a diverging or crashing trial must not stop the study
+            reason = f"{type(error).__name__}: {error}"
+            trial.set_user_attr("fail_reason", reason)
+            study.tell(trial, state=TrialState.FAIL)
+            log(f"trial {trial.number}: failed ({reason})")
+        else:
+            if value is None or not math.isfinite(value):
+                trial.set_user_attr("fail_reason", f"objective returned {value}")
+                study.tell(trial, state=TrialState.FAIL)
+                log(f"trial {trial.number}: failed (objective returned {value})")
+            else:
+                study.tell(trial, value)
+                log(f"trial {trial.number}: {value:.4f} {trial.params}")
+        done += 1
+    return done
