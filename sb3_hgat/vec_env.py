@@ -144,6 +144,9 @@ class MultiAgentVecEnv(VecEnv):
         actions = np.asarray(actions)
         if actions.shape[0] != self.num_envs:
             raise ValueError(f"expected actions for {self.num_envs} slots, got shape {actions.shape}")
+        if np.issubdtype(actions.dtype, np.floating) and not np.isfinite(actions).all():
+            bad = sorted({int(s) for s in np.flatnonzero(~np.isfinite(actions).reshape(self.num_envs, -1).all(1))})
+            raise ValueError(f"actions for slots {bad[:10]} are NaN or infinite: the policy has diverged")
         self._actions = actions.reshape((self.n_envs, self.n_agents) + actions.shape[1:])
 
     def step_wait(self) -> VecEnvStepReturn:

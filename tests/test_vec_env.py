@@ -161,6 +161,17 @@ def test_uncontrolled_agents_use_the_given_opponent():
     np.testing.assert_allclose(env.games[0].pos[2:4], prey_before)
 
 
+def test_nan_actions_are_refused_before_they_reach_the_games():
+    env = make_vec_env("navigation", 2, n_envs=2, seed=0)
+    env.reset()
+    actions = np.zeros((4, 5), dtype=np.float32)
+    actions[3, 1] = np.nan
+    with pytest.raises(ValueError, match=r"slots \[3\] are NaN or infinite"):
+        env.step(actions)
+    with pytest.raises(ValueError, match="expected actions for 4 slots"):
+        env.step(np.zeros((3, 5), dtype=np.float32))
+
+
 def test_bad_input_raises_with_a_clear_message():
     with pytest.raises(TypeError, match="AEC env.*parallel_env"):
         MultiAgentVecEnv(lambda: simple_spread_v3.env(N=3, continuous_actions=True))
