@@ -70,7 +70,6 @@ def make_vec_env(
     policy does not control (pursuit's prey; scripted by default). ``kwargs`` go to :func:`make_env`.
     """
     spec = get_task(task)
-    make_env(task, n_agents, **kwargs).close()  # fail fast, before building n_envs games
     venv = MultiAgentVecEnv(
         lambda: make_env(task, n_agents, **kwargs), n_envs=n_envs, controlled=spec.controlled, opponent=opponent
     )
