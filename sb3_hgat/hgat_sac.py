@@ -30,6 +30,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 from sb3_hgat.buffers import MultiAgentReplayBuffer
 from sb3_hgat.layout import layout_of
+from sb3_hgat.mpe import MPEGraphEnv
 from sb3_hgat.policies import HGATPolicy
 from sb3_hgat.vec_env import MultiAgentVecEnv
 
@@ -46,8 +47,6 @@ def as_team_vec_env(env: Any) -> VecEnv:
         game = env
         first = env.possible_agents[0]
         if layout_of(env.observation_space(first)) is None:
-            from sb3_hgat.mpe import MPEGraphEnv
-
             game = MPEGraphEnv(env)
         env = MultiAgentVecEnv(lambda: game, n_envs=1)
     if not isinstance(env, VecEnv):
