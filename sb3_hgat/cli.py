@@ -176,14 +176,18 @@ def train_once(
     env = make_envs(config, seed=config["seed"])
     if model is None:
         model = new_model(config, env, tensorboard_log=str(out / "tb"))
-    eval_env = make_envs(config, n_envs=min(config["eval_episodes"], 50), seed=EVAL_SEED)
-    evaluator = TeamEvalCallback(eval_env, config["eval_freq"], config["eval_episodes"], threshold, verbose=1)
+    model.tensorboard_log = str(out / "tb")
+    eval_env = make_envs(config, n_envs=min(config["eval_episodes"], 50))
+    evaluator = TeamEvalCallback(
+        eval_env, config["eval_freq"], config["eval_episodes"], threshold, eval_seed=EVAL_SEED, verbose=1
+    )
     checkpoints = CheckpointCallback(max(1, config["eval_freq"] // env.num_envs), str(out / "checkpoints"), "model")
     (out / "hyperparams.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
     start = time.perf_counter()
     model.learn(config["timesteps"], callback=CallbackList([checkpoints, evaluator]), progress_bar=progress_bar)
     seconds = time.perf_counter() - start
     model.save(out / "model")
+    eval_env.seed(EVAL_SEED)
     result = evaluate(model, eval_env, config["eval_episodes"])
     summary = {
         **result.as_dict(),

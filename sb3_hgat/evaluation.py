@@ -92,7 +92,8 @@ def evaluate(model: Any, env: VecEnv, n_episodes: int = 100, deterministic: bool
 class TeamEvalCallback(BaseCallback):
     """Evaluate every ``eval_freq`` agent-steps; log ``eval/success_rate``, ``eval/mel``,
     ``eval/mean_return`` to SB3's logger (TensorBoard shows them) and optionally stop training
-    once the success rate reaches ``success_threshold``.
+    once the success rate reaches ``success_threshold``. With ``eval_seed`` every evaluation plays
+    the same games, so the points of a curve differ by the policy only.
     """
 
     def __init__(
@@ -101,10 +102,12 @@ class TeamEvalCallback(BaseCallback):
         eval_freq: int = 10_000,
         n_eval_episodes: int = 100,
         success_threshold: float | None = None,
+        eval_seed: int | None = None,
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose)
         self.eval_env = eval_env
+        self.eval_seed = eval_seed
         self.eval_freq = eval_freq
         self.n_eval_episodes = n_eval_episodes
         self.success_threshold = success_threshold
@@ -115,6 +118,8 @@ class TeamEvalCallback(BaseCallback):
         if self.num_timesteps < self._next:
             return True
         self._next += self.eval_freq
+        if self.eval_seed is not None:
+            self.eval_env.seed(self.eval_seed)
         result = evaluate(self.model, self.eval_env, self.n_eval_episodes)
         self.history.append((self.num_timesteps, result))
         self.logger.record("eval/success_rate", result.success_rate)

@@ -61,7 +61,7 @@ class Objective:
     def __call__(self, trial: optuna.Trial) -> float:
         config = self.config(trial)
         env = make_envs(config, seed=config["seed"] + trial.number)
-        eval_env = make_envs(config, n_envs=min(config["eval_episodes"], 50), seed=EVAL_SEED)
+        eval_env = make_envs(config, n_envs=min(config["eval_episodes"], 50))
         if self.algo == "hgatsac":
             model = new_model(config, env, verbose=0)
         else:
@@ -71,7 +71,7 @@ class Objective:
             kwargs["policy_kwargs"] = {"net_arch": kwargs["policy_kwargs"]["net_arch"]}
             model = SAC("MlpPolicy", env, seed=config["seed"], **kwargs)
         eval_freq = max(1, config["timesteps"] // self.n_evaluations)
-        callback = TrialEvalCallback(trial, eval_env, eval_freq, config["eval_episodes"])
+        callback = TrialEvalCallback(trial, eval_env, eval_freq, config["eval_episodes"], eval_seed=EVAL_SEED)
         model.learn(config["timesteps"], callback=callback)
         if callback.pruned:
             raise optuna.TrialPruned(f"pruned at {model.num_timesteps} agent-steps")
