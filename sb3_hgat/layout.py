@@ -136,9 +136,6 @@ class EntityLayout:
 
         return torch.cat([p.to(self_features.dtype) for p in parts], dim=-1)
 
-    def observation_space(self) -> GraphBox:
-        return GraphBox(self)
-
     def with_max_entities(self, **max_entities: int) -> EntityLayout:
         """The same layout with some groups padded to other sizes."""
         unknown = set(max_entities) - set(self.group_names)
