@@ -75,3 +75,31 @@ def test_evaluate_refuses_a_non_team_env():
 
     with pytest.raises(ValueError, match="team VecEnv"):
         evaluate(lambda obs: obs, sb3_make_vec_env("Pendulum-v1"), 1)
+
+
+def test_the_evaluation_callback_logs_the_metrics_and_stops_at_the_threshold(tmp_path):
+    import csv
+
+    from conftest import TINY
+    from stable_baselines3.common.logger import configure
+
+    from sb3_hgat import HGATSAC
+    from sb3_hgat.evaluation import TeamEvalCallback
+
+    model = HGATSAC(
+        "MlpPolicy",
+        make_vec_env("navigation", 2, n_envs=2, seed=0),
+        seed=0,
+        learning_starts=100,
+        batch_size=32,
+        policy_kwargs=TINY,
+    )
+    callback = TeamEvalCallback(
+        make_vec_env("navigation", 2, n_envs=2), eval_freq=300, n_eval_episodes=2, success_threshold=0.0, eval_seed=5
+    )
+    model.set_logger(configure(str(tmp_path), ["csv"]))
+    model.learn(3_000, callback=callback)
+    assert len(callback.history) == 1 and model.num_timesteps < 400  # stopped at the first evaluation
+    rows = list(csv.DictReader(open(tmp_path / "progress.csv")))
+    logged = [row for row in rows if row.get("eval/success_rate")]
+    assert logged and float(logged[0]["eval/mean_return"]) == callback.history[0][1].mean_return
