@@ -124,11 +124,14 @@ def train_table(steps: int, batch_size: int = 1024) -> str:
     rows = []
     for n_agents in (3, 15):
         env = make_vec_env("navigation", n_agents, n_envs=8, seed=0)
-        rates = {}
+        models = {}
         for name, cls in (("HGATSAC", HGATSAC), ("SAC", SAC)):
-            model = cls("MlpPolicy", env, seed=0, learning_starts=0, batch_size=batch_size)
-            model.learn(2 * batch_size)  # fill the replay buffer with real transitions
-            rates[name] = gradient_steps_per_second(model, steps, batch_size)
+            models[name] = cls("MlpPolicy", env, seed=0, learning_starts=0, batch_size=batch_size)
+            models[name].learn(2 * batch_size)  # fill the replay buffer with real transitions
+        rates = dict.fromkeys(models, 0.0)
+        for _ in range(3):  # in turn, best of three, so a slow spell does not land on one only
+            for name, model in models.items():
+                rates[name] = max(rates[name], gradient_steps_per_second(model, steps, batch_size))
         rows.append(
             f"| {n_agents} | {batch_size} | {rates['HGATSAC']:.2f} | {rates['SAC']:.2f} "
             f"| {rates['SAC'] / rates['HGATSAC']:.1f} |"
@@ -171,7 +174,8 @@ def write_train(steps: int, threads: int) -> None:
 Machine: {machine()}; torch {threads} thread(s). Command: `python -m benchmarks.throughput train --steps {steps}`.
 Navigation, 8 games, both algorithms on their defaults (HGATSAC: HGAT 128-dim, 4 heads, 3 hops,
 central attention critic, [128, 128] heads; SAC: [256, 256] MLPs), the same batch of 1024 agent
-rows (HGATSAC: 1024 // N whole teams), replay filled with 2048 real agent-steps first.
+rows (HGATSAC: 1024 // N whole teams), replay filled with 2048 real agent-steps first; the two
+are timed in turn, three rounds of {steps} gradient steps each, and each keeps its best rate.
 
 {table}
 """

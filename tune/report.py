@@ -31,8 +31,14 @@ def write_report(study: optuna.Study, out: Path, top: int = 10) -> list[str]:
         raise ValueError(f"study {study.study_name!r} has no completed trial yet")
     counts = {state.name: len(study.get_trials(deepcopy=False, states=(state,))) for state in TrialState}
     params = sorted({p for t in complete for p in t.params})
+    base = study.user_attrs.get("base_config", {})
     lines = [
         f"# Study {study.study_name}",
+        "",
+        f"Task {base.get('task')} with {base.get('n_agents')} agents, "
+        f"tuning {study.user_attrs.get('algo', 'hgatsac')}; "
+        f"{base.get('timesteps')} agent-steps per trial, evaluations of {base.get('eval_episodes')} episodes; "
+        "score = success rate + 1e-4 tanh(return / 100).",
         "",
         "Trials: " + ", ".join(f"{n} {name.lower()}" for name, n in counts.items() if n),
         "",
