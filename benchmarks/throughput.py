@@ -74,21 +74,32 @@ def ours(n_agents: int, n_envs: int) -> tuple[Callable[[], None], int]:
     return _vec_stepper(make_vec_env("navigation", n_agents, n_envs=n_envs, seed=0))
 
 
+def best_of(timers: dict[str, Callable[[], float]], rounds: int = 3) -> dict[str, float]:
+    """Run the timers in turn, ``rounds`` times, and keep each one's best rate, so that a slow
+    spell of the machine does not land on one of them only."""
+    best = dict.fromkeys(timers, 0.0)
+    for _ in range(rounds):
+        for name, timer in timers.items():
+            best[name] = max(best[name], timer())
+    return best
+
+
+def markdown_table(header: list[str], rows: list[str]) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|---" * len(header) + "|", *rows]
+
+
 def env_table(seconds: float, rounds: int = 3) -> str:
-    """Each cell: the three steppers timed in turn, ``rounds`` times, best rate of each kept, so a
-    slow spell of the machine does not land on one of them only."""
     rows, overheads = [], []
     for n_agents in (3, 7, 15):
         for n_envs in (1, 8, 32):
-            steppers = [make(n_agents, n_envs) for make in (bare_mpe2, supersuit, ours)]
-            for step, _ in steppers:  # warm-up
-                for _ in range(10):
+            timers = {}
+            for make in (bare_mpe2, supersuit, ours):
+                step, per_call = make(n_agents, n_envs)
+                for _ in range(10):  # warm-up
                     step()
-            best = [0.0, 0.0, 0.0]
-            for _ in range(rounds):
-                for i, (step, per_call) in enumerate(steppers):
-                    best[i] = max(best[i], _rate(step, per_call, seconds / rounds))
-            bare, ss_rate, our_rate = best
+                timers[make.__name__] = lambda step=step, per_call=per_call: _rate(step, per_call, seconds / rounds)
+            best = best_of(timers, rounds)
+            bare, ss_rate, our_rate = best["bare_mpe2"], best["supersuit"], best["ours"]
             if n_agents == 3:
                 overheads.append(bare / our_rate - 1)
             rows.append(
@@ -96,11 +107,10 @@ def env_table(seconds: float, rounds: int = 3) -> str:
                 f"| {ss_rate / bare:.2f} | {our_rate / bare:.2f} |"
             )
             print(rows[-1], flush=True)
+    header = ["N", "n_envs", "bare MPE2", "SuperSuit", "sb3_hgat", "SuperSuit / bare", "sb3_hgat / bare"]
     return "\n".join(
         [
-            "| N | n_envs | bare MPE2 | SuperSuit | sb3_hgat | SuperSuit / bare | sb3_hgat / bare |",
-            "|---|---|---|---|---|---|---|",
-            *rows,
+            *markdown_table(header, rows),
             "",
             f"The layer's own overhead over the bare MPE2 loop at N = 3 (time per agent-step, graph "
             f"observations included): {min(overheads):+.0%} to {max(overheads):+.0%}, i.e. it is faster.",
@@ -128,22 +138,16 @@ def train_table(steps: int, batch_size: int = 1024) -> str:
         for name, cls in (("HGATSAC", HGATSAC), ("SAC", SAC)):
             models[name] = cls("MlpPolicy", env, seed=0, learning_starts=0, batch_size=batch_size)
             models[name].learn(2 * batch_size)  # fill the replay buffer with real transitions
-        rates = dict.fromkeys(models, 0.0)
-        for _ in range(3):  # in turn, best of three, so a slow spell does not land on one only
-            for name, model in models.items():
-                rates[name] = max(rates[name], gradient_steps_per_second(model, steps, batch_size))
+        rates = best_of(
+            {name: lambda m=m: gradient_steps_per_second(m, steps, batch_size) for name, m in models.items()}
+        )
         rows.append(
             f"| {n_agents} | {batch_size} | {rates['HGATSAC']:.2f} | {rates['SAC']:.2f} "
             f"| {rates['SAC'] / rates['HGATSAC']:.1f} |"
         )
         print(rows[-1], flush=True)
-    return "\n".join(
-        [
-            "| N | batch (agent rows) | HGATSAC steps/s | SB3 SAC steps/s | HGATSAC step cost / SAC step cost |",
-            "|---|---|---|---|---|",
-            *rows,
-        ]
-    )
+    header = ["N", "batch (agent rows)", "HGATSAC steps/s", "SB3 SAC steps/s", "HGATSAC step cost / SAC step cost"]
+    return "\n".join(markdown_table(header, rows))
 
 
 def machine() -> str:
