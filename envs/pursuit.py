@@ -87,26 +87,25 @@ class PursuitEnv(MPEGraphEnv):
         self.default_opponent = ScriptedEscape()
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
-        self.caught = np.zeros(N_PREY, dtype=bool)
-        return super().reset(seed=seed, options=options)
+        observations, infos = super().reset(seed=seed, options=options)
+        self.caught[:] = False  # a prey touched at the start has not been caught
+        return observations, infos
 
-    def _contacts(self) -> tuple[np.ndarray, np.ndarray]:
+    def update_task_state(self) -> None:
+        """Contacts of this step, (pursuers, prey) and (pursuers, obstacles), and the prey caught so far."""
         n = self.n_agents
         pursuers = self.pos[:n, None, :]
-        touching_prey = np.linalg.norm(pursuers - self.pos[None, n : n + N_PREY], axis=-1) < self._catch_dist
-        touching_obstacle = np.linalg.norm(pursuers - self.pos[None, n + N_PREY :], axis=-1) < self._hit_dist
-        return touching_prey, touching_obstacle
+        self.touching_prey = np.linalg.norm(pursuers - self.pos[None, n : n + N_PREY], axis=-1) < self._catch_dist
+        self.touching_obstacle = np.linalg.norm(pursuers - self.pos[None, n + N_PREY :], axis=-1) < self._hit_dist
+        self.caught |= self.touching_prey.any(axis=0)
 
     def rewards(self) -> np.ndarray:
-        touching_prey, touching_obstacle = self._contacts()
-        self.caught |= touching_prey.any(axis=0)
-        pursuer_reward = CATCH_REWARD * touching_prey.sum(1) + OBSTACLE_PENALTY * touching_obstacle.sum(1)
-        prey_reward = -CATCH_REWARD * touching_prey.sum(0)
-        return np.concatenate([pursuer_reward, prey_reward])
+        hits = self.touching_prey
+        pursuer_reward = CATCH_REWARD * hits.sum(1) + OBSTACLE_PENALTY * self.touching_obstacle.sum(1)
+        return np.concatenate([pursuer_reward, -CATCH_REWARD * hits.sum(0)])
 
     def is_success(self) -> bool:
-        touching_prey, _ = self._contacts()
-        return bool((self.caught | touching_prey.any(axis=0)).all())
+        return bool(self.caught.all())
 
 
 class ScriptedEscape:

@@ -105,6 +105,11 @@ class MPEGraphEnv(ParallelEnv):
     def _read_state(self) -> None:
         self.pos = np.array([e.state.p_pos for e in self.world.entities])
         self.vel = np.array([e.state.p_vel for e in self.world.entities])
+        self.update_task_state()
+
+    def update_task_state(self) -> None:
+        """Called whenever the state has been read (at reset and after every step): where a task
+        computes once what both its success rule and its rewards need."""
 
     def _observations(self) -> dict[str, np.ndarray]:
         obs = {}
