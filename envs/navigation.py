@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from mpe2 import simple_spread_v3
 
-from sb3_hgat.mpe import MPEGraphEnv
+from sb3_hgat.mpe import MPEGraphEnv, force_to_action
 
 COVER_RADIUS = 0.1
 
@@ -53,8 +53,4 @@ def scripted_navigation(observations: np.ndarray, n_agents: int, gain: float = 4
         dist = np.linalg.norm(pos[rows, None, :] - landmarks[rows][0][None], axis=-1)
         agent, landmark = linear_sum_assignment(dist)
         targets[rows][agent] = landmarks[rows][0][landmark]
-    force = np.clip(gain * (targets - pos) - damping * vel, -1, 1)
-    action = np.zeros((len(observations), 5), dtype=np.float32)
-    action[:, 1], action[:, 2] = np.maximum(-force[:, 0], 0), np.maximum(force[:, 0], 0)
-    action[:, 3], action[:, 4] = np.maximum(-force[:, 1], 0), np.maximum(force[:, 1], 0)
-    return action
+    return force_to_action(np.clip(gain * (targets - pos) - damping * vel, -1, 1))

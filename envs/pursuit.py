@@ -25,7 +25,7 @@ import numpy as np
 from mpe2 import simple_tag_v3
 from scipy.optimize import linear_sum_assignment
 
-from sb3_hgat.mpe import MPEGraphEnv
+from sb3_hgat.mpe import MPEGraphEnv, force_to_action
 
 N_PREY = 2
 N_OBSTACLES = 2
@@ -39,13 +39,7 @@ ARENA = 0.8  # prey steer back beyond this |coordinate|
 def direction_to_action(direction: np.ndarray) -> np.ndarray:
     """MPE2 continuous actions ``(..., 5)`` = [no-op, -x, +x, -y, +y] that push along ``direction (..., 2)``."""
     norm = np.linalg.norm(direction, axis=-1, keepdims=True)
-    unit = direction / np.maximum(norm, 1e-8)
-    action = np.zeros(direction.shape[:-1] + (5,), dtype=np.float32)
-    action[..., 1] = np.maximum(-unit[..., 0], 0)
-    action[..., 2] = np.maximum(unit[..., 0], 0)
-    action[..., 3] = np.maximum(-unit[..., 1], 0)
-    action[..., 4] = np.maximum(unit[..., 1], 0)
-    return action
+    return force_to_action(direction / np.maximum(norm, 1e-8))
 
 
 class PursuitEnv(MPEGraphEnv):

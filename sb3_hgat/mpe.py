@@ -19,6 +19,15 @@ from sb3_hgat.graph_obs import GraphObservation
 from sb3_hgat.layout import GraphBox
 
 
+def force_to_action(force: np.ndarray) -> np.ndarray:
+    """MPE2 continuous actions ``(..., 5)`` = [no-op, -x, +x, -y, +y] for a force ``(..., 2)`` whose
+    components lie in [-1, 1] (MPE2 multiplies by the agent's acceleration)."""
+    action = np.zeros(force.shape[:-1] + (5,), dtype=np.float32)
+    action[..., 1], action[..., 2] = np.maximum(-force[..., 0], 0), np.maximum(force[..., 0], 0)
+    action[..., 3], action[..., 4] = np.maximum(-force[..., 1], 0), np.maximum(force[..., 1], 0)
+    return action
+
+
 def default_groups(world: Any) -> dict[str, list[int]]:
     """Group an arbitrary MPE2 world by entity kind: agents, adversaries, landmarks."""
     groups: dict[str, list[int]] = {"agents": [], "adversaries": [], "landmarks": []}
