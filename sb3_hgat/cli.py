@@ -96,19 +96,24 @@ def algorithm_kwargs(config: dict[str, Any]) -> dict[str, Any]:
     return kwargs
 
 
-def make_envs(config: dict[str, Any], n_agents: int | None = None, n_envs: int | None = None, seed: int = 0):
+def make_envs(config: dict[str, Any], n_envs: int | None = None, seed: int = 0):
     from envs import make_vec_env
 
     try:
         return make_vec_env(
             config["task"],
-            n_agents or config["n_agents"],
+            config["n_agents"],
             n_envs=n_envs or config["n_envs"],
             seed=seed,
             **config["env_kwargs"],
         )
     except ValueError as error:
         raise CLIError(str(error)) from error
+
+
+def make_eval_envs(config: dict[str, Any], n_episodes: int, seed: int = EVAL_SEED):
+    """Evaluation games (at most 50 played at once), seeded apart from the training games."""
+    return make_envs(config, n_envs=min(n_episodes, 50), seed=seed)
 
 
 def new_model(config: dict[str, Any], env: Any, tensorboard_log: str | None = None, verbose: int = 1):
@@ -139,6 +144,13 @@ def load_model(path: str, env: Any = None):
         return HGATSAC.load(file, env=env, device="cpu")
     except ValueError as error:
         raise CLIError(str(error)) from error
+
+
+def load_for_task(path: str, task: str | None, n_agents: int | None, make_env: Any) -> tuple[Any, dict[str, Any]]:
+    """A saved model on the task it records (or ``task`` / ``n_agents`` given on the command line),
+    loaded with the env that ``make_env(config)`` builds for it: returns the model and the config."""
+    config = model_config(load_model(path), task, n_agents)
+    return load_model(path, env=make_env(config)), config
 
 
 def model_config(model: Any, task: str | None, n_agents: int | None) -> dict[str, Any]:
@@ -177,7 +189,7 @@ def train_once(
     if model is None:
         model = new_model(config, env, tensorboard_log=str(out / "tb"))
     model.tensorboard_log = str(out / "tb")
-    eval_env = make_envs(config, n_envs=min(config["eval_episodes"], 50))
+    eval_env = make_eval_envs(config, config["eval_episodes"])
     evaluator = TeamEvalCallback(
         eval_env, config["eval_freq"], config["eval_episodes"], threshold, eval_seed=EVAL_SEED, verbose=1
     )
@@ -221,10 +233,10 @@ def cmd_train(args: argparse.Namespace) -> None:
 def cmd_evaluate(args: argparse.Namespace) -> None:
     from sb3_hgat.evaluation import evaluate
 
-    probe = load_model(args.model)
-    config = model_config(probe, args.task, args.n_agents)
-    env = make_envs(config, n_envs=min(args.episodes, 50), seed=args.seed)
-    model = load_model(args.model, env=env)
+    model, config = load_for_task(
+        args.model, args.task, args.n_agents, lambda config: make_eval_envs(config, args.episodes, args.seed)
+    )
+    env = model.get_env()
     result = evaluate(model, env, args.episodes)
     print(f"{config['task']} with {env.n_agents} agents:")
     print(report(result))
@@ -298,12 +310,9 @@ def play_episode(model: Any, config: dict[str, Any], seed: int, on_step=None) ->
 
 def cmd_render(args: argparse.Namespace) -> None:
     import imageio.v2 as imageio
-
-    model = load_model(args.model)
-    config = model_config(model, args.task, args.n_agents)
-    model = load_model(args.model, env=make_envs(config, n_envs=1))
     from PIL import Image, ImageDraw
 
+    model, config = load_for_task(args.model, args.task, args.n_agents, lambda config: make_envs(config, n_envs=1))
     frames: list[np.ndarray] = []
 
     def grab(env: Any) -> None:
@@ -325,9 +334,7 @@ def cmd_render(args: argparse.Namespace) -> None:
 def cmd_attention(args: argparse.Namespace) -> None:
     from sb3_hgat.attention_plot import draw_attention
 
-    model = load_model(args.model)
-    config = model_config(model, args.task, args.n_agents)
-    model = load_model(args.model, env=make_envs(config, n_envs=1))
+    model, config = load_for_task(args.model, args.task, args.n_agents, lambda config: make_envs(config, n_envs=1))
     env, steps = play_episode(model, config, args.seed, lambda env: env.steps >= args.step)
     draw_attention(model, env, Path(args.out))
     print(f"attention at step {steps} -> {args.out}")

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import optuna
 
-from sb3_hgat.cli import EVAL_SEED, algorithm_kwargs, deep_update, make_envs, new_model
+from sb3_hgat.cli import EVAL_SEED, algorithm_kwargs, deep_update, make_envs, make_eval_envs, new_model
 from sb3_hgat.evaluation import Evaluation, TeamEvalCallback
 from tune.search_space import SPACES
 
@@ -61,7 +61,7 @@ class Objective:
     def __call__(self, trial: optuna.Trial) -> float:
         config = self.config(trial)
         env = make_envs(config, seed=config["seed"] + trial.number)
-        eval_env = make_envs(config, n_envs=min(config["eval_episodes"], 50))
+        eval_env = make_eval_envs(config, config["eval_episodes"])
         if self.algo == "hgatsac":
             model = new_model(config, env, verbose=0)
         else:
