@@ -237,6 +237,7 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         args.model, args.task, args.n_agents, lambda config: make_eval_envs(config, args.episodes, args.seed)
     )
     env = model.get_env()
+    env.seed(args.seed)  # loading re-seeded the env with the model's training seed
     result = evaluate(model, env, args.episodes)
     print(f"{config['task']} with {env.n_agents} agents:")
     print(report(result))

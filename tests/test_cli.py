@@ -70,6 +70,28 @@ def test_train_writes_every_artefact_and_its_hyperparams_reload(capsys, trained,
 def test_evaluate_a_saved_model_also_on_another_team_size(trained, tmp_path, capsys):
     assert main(["evaluate", str(trained / "model.zip"), "--episodes", "6", "--json", str(tmp_path / "e.json")]) == 0
     assert json.loads((tmp_path / "e.json").read_text())["n_episodes"] == 6
+    # the games are the ones --seed names, not the training games the model was seeded with
+    from sb3_hgat.evaluation import evaluate
+
+    for seed in (0, 10_000):
+        assert (
+            main(
+                [
+                    "evaluate",
+                    str(trained / "model.zip"),
+                    "--episodes",
+                    "6",
+                    "--seed",
+                    str(seed),
+                    "--json",
+                    str(tmp_path / f"e{seed}.json"),
+                ]
+            )
+            == 0
+        )
+        model = HGATSAC.load(trained / "model.zip")
+        expected = evaluate(model, make_vec_env("navigation", 3, n_envs=6, seed=seed), 6)
+        assert json.loads((tmp_path / f"e{seed}.json").read_text())["mean_return"] == expected.mean_return
     assert main(["evaluate", str(trained / "model.zip"), "--episodes", "4", "--n-agents", "4"]) == 0
     assert "navigation with 4 agents" in capsys.readouterr().out
 
