@@ -17,9 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from sb3_hgat.cli import EVAL_SEED
+
 RESULTS = Path(__file__).parent / "results"
 RUNS = RESULTS / "learning_runs"
-EVAL_SEED = 10_000
 
 
 def run(algo: str, task: str, n_agents: int, seed: int, timesteps: int, eval_freq: int, episodes: int) -> dict:

@@ -84,13 +84,13 @@ class GraphObservation:
             self._k[name] = None if k is None or k >= index.shape[1] else k
             specs.append(EntityGroup(name, size, ENTITY_FEATURES))
         self.layout = EntityLayout(SELF_FEATURES, tuple(specs))
-        self._slices = self.layout._offsets()
+        self._slices = self.layout.offsets()
 
-    def _visible(self, name: str, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _visible(self, name: str, pos: np.ndarray, own_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Entity indices (A, k), relative positions (A, k, 2) and visibility (A, k) of one group,
-        in the order the observation lists them."""
+        in the order the observation lists them; ``own_pos`` is ``pos[observers]``."""
         index = self._index[name]  # (A, K)
-        rel = pos[index] - pos[self.observers][:, None, :]
+        rel = pos[index] - own_pos[:, None, :]
         visible = np.ones(index.shape, dtype=bool)
         k = self._k[name]
         if self.radius is not None or k is not None:
@@ -107,9 +107,9 @@ class GraphObservation:
     def entity_indices(self, pos: np.ndarray) -> dict[str, np.ndarray]:
         """Per group, ``(A, max_entities)`` indices into ``world.entities`` of what each observer's
         observation slot holds, -1 where the slot is padding or hidden (for drawing attention)."""
-        out = {}
+        out, own_pos = {}, pos[self.observers]
         for group, *_ in self._slices:
-            index, _, visible = self._visible(group.name, pos)
+            index, _, visible = self._visible(group.name, pos, own_pos)
             padded = np.full((len(self.observers), group.max_entities), -1, dtype=np.int64)
             padded[:, : index.shape[1]] = np.where(visible, index, -1)
             out[group.name] = padded
@@ -119,10 +119,11 @@ class GraphObservation:
         """Flat observations ``(n_observers, flat_dim)`` from entity states ``pos, vel (E, 2)``."""
         n = len(self.observers)
         out = np.zeros((n, self.layout.flat_dim), dtype=np.float32)
-        out[:, 0:2] = pos[self.observers]
+        own_pos = pos[self.observers]
+        out[:, 0:2] = own_pos
         out[:, 2:4] = vel[self.observers]
         for group, f0, m0, _ in self._slices:
-            index, rel, visible = self._visible(group.name, pos)
+            index, rel, visible = self._visible(group.name, pos, own_pos)
             features = out[:, f0:m0].reshape(n, group.max_entities, ENTITY_FEATURES)
             shown = index.shape[1]
             features[:, :shown, :2] = rel * visible[..., None]

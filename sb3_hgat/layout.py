@@ -88,7 +88,7 @@ class EntityLayout:
     def is_compatible(self, other: EntityLayout) -> bool:
         return self.signature() == other.signature()
 
-    def _offsets(self) -> list[tuple[EntityGroup, int, int, int]]:
+    def offsets(self) -> list[tuple[EntityGroup, int, int, int]]:
         """(group, features start, mask start, end) for each group."""
         out, start = [], self.self_dim
         for g in self.groups:
@@ -109,7 +109,7 @@ class EntityLayout:
             )
         lead = tuple(flat.shape[:-1])
         groups = {}
-        for g, f0, m0, end in self._offsets():
+        for g, f0, m0, end in self.offsets():
             features = flat[..., f0:m0].reshape(lead + (g.max_entities, g.n_features))
             groups[g.name] = GroupView(features, flat[..., m0:end])
         return flat[..., : self.self_dim], groups
