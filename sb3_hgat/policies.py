@@ -73,8 +73,6 @@ class TeamCritic(BaseModel):
         super().__init__(
             observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
         )
-        if critic not in CRITICS:
-            raise ValueError(f"critic must be one of {CRITICS}, got {critic!r}")
         self.central = critic == "central"
         self.share_features_extractor = share_features_extractor
         self.n_critics = n_critics
