@@ -74,6 +74,55 @@ def test_beta_sums_to_one_over_visible_groups_and_alpha_over_entities(net):
     assert torch.isfinite(net(obs)).all()
 
 
+def reference_hgat(net: HGAT, obs: torch.Tensor) -> torch.Tensor:
+    """The paper's equations written out group by group and head by head, on ``net``'s weights:
+    the batched module must compute exactly this."""
+    own, groups = net.layout.unpack(obs)
+    e, heads = net.embed_dim, net.n_heads
+    d = e // heads
+    entities = {name: (net.entity_encoders[name](v.features), v.mask) for name, v in groups.items()}
+    if not net.hierarchical:
+        entities = {"all": tuple(torch.cat(parts, dim=1) for parts in zip(*entities.values()))}
+    observer = net.self_encoder(own)
+    for hop in range(net.hops):
+        queries = net.query(observer).split(e, dim=-1)  # W_q^g s_i, one block per group
+        h_groups = []
+        for g, (name, (x, mask)) in enumerate(entities.items()):
+            keys, values = net.key_value[name](x).split(e, dim=-1)  # W_k^g s_j, W_v^g s_j
+            h_heads = []
+            for k in range(heads):
+                head = slice(k * d, (k + 1) * d)
+                scores = (keys[..., head] @ queries[g][:, head, None]).squeeze(-1) / d**0.5  # e_ij (B, K)
+                scores = scores.masked_fill(mask == 0, float("-inf"))
+                alpha = torch.nan_to_num(torch.softmax(scores, dim=1))  # nobody visible: no weight
+                h_heads.append((alpha[..., None] * values[..., head]).sum(1))
+            h_groups.append(torch.cat(h_heads, dim=-1))  # h_i^g
+        h_groups = torch.stack(h_groups, dim=1)
+        if net.hierarchical:
+            visible = torch.stack([m.amax(1) for _, m in entities.values()], dim=1)
+            logits = net.inter_group_attention(h_groups.flatten(1)).masked_fill(visible == 0, float("-inf"))
+            h_i = (torch.softmax(logits, dim=1)[..., None] * h_groups).sum(1)  # sum_g beta_i^g h_i^g
+        else:
+            h_i = h_groups[:, 0]
+        observer = observer + net.update[hop](h_i)
+    return observer
+
+
+@pytest.mark.parametrize("folded", [False, True])
+@pytest.mark.parametrize("hierarchical", [True, False])
+def test_batched_hgat_equals_the_equations_group_by_group(hierarchical, folded):
+    torch.manual_seed(1)
+    net = HGAT(LAYOUT, embed_dim=32, n_heads=4, hops=3, hierarchical=hierarchical)
+    net.fold_min_entities = 1 if folded else 100  # both orders of the sums
+    obs = observations(batch=20, seed=3)
+    own, groups = LAYOUT.unpack(obs)
+    prey = groups["prey"]
+    empty = prey.mask.clone()
+    empty[:5] = 0  # some observers see no prey at all
+    obs = LAYOUT.pack(own, dict(groups, prey=(prey.features, empty)))
+    torch.testing.assert_close(net(obs), reference_hgat(net, obs), atol=1e-5, rtol=1e-5)
+
+
 def test_parameter_count_does_not_depend_on_entity_counts():
     small = layout_of(make_env("navigation", 3).observation_space("agent_0"))
     large = layout_of(make_env("navigation", 12).observation_space("agent_0"))
