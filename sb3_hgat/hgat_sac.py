@@ -26,7 +26,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from stable_baselines3.common.utils import polyak_update
-from stable_baselines3.common.vec_env import VecEnv, VecMonitor
+from stable_baselines3.common.vec_env import VecEnv, VecMonitor, is_vecenv_wrapped
 
 from sb3_hgat.buffers import MultiAgentReplayBuffer
 from sb3_hgat.layout import layout_of
@@ -55,18 +55,9 @@ def as_team_vec_env(env: Any) -> VecEnv:
             f"PettingZoo parallel MPE2 env, got {type(env).__name__}"
         )
     check_team_env(env)
-    if not _has_vec_monitor(env):
+    if not is_vecenv_wrapped(env, VecMonitor):
         env = VecMonitor(env)
     return env
-
-
-def _has_vec_monitor(env: VecEnv) -> bool:
-    while True:
-        if isinstance(env, VecMonitor):
-            return True
-        if not hasattr(env, "venv"):
-            return False
-        env = env.venv
 
 
 def check_team_env(env: VecEnv) -> int:
@@ -224,6 +215,7 @@ class HGATSAC(SAC):
             optimizers.append(self.ent_coef_optimizer)
         self._update_learning_rate(optimizers)
 
+        shared_encoder = self.policy.share_features_extractor
         ent_coef_losses, ent_coefs, actor_losses, critic_losses = [], [], [], []
         for gradient_step in range(gradient_steps):
             # a batch of whole teams: every tensor is (B, N, ...)
@@ -233,35 +225,45 @@ class HGATSAC(SAC):
             if self.use_sde:
                 self.actor.reset_noise()
 
+            # e_i = HGAT(o_i), one embedding of o for the twin Q heads (and the actor, when shared)
+            embeddings = self.critic.embed(obs)
+            with torch.no_grad():
+                next_embeddings = self.critic_target.embed(next_obs)
+            if shared_encoder:
+                # the actor reads the critic-trained encoder detached; the target critic reads it
+                # too (DrQ-v2), so one pass over o' serves the next actions and the targets
+                actor_features, next_actor_features = embeddings.detach(), next_embeddings
+            else:
+                actor_features = self.actor_embed(obs)
+                with torch.no_grad():
+                    next_actor_features = self.actor_embed(next_obs)
+
             # a_i ~ pi(. | o_i) for every agent, from its own observation only
-            actions_pi, log_prob = self.actor.action_log_prob(obs.flatten(0, 1))
-            actions_pi = actions_pi.view(n_teams, n_agents, -1)
+            actions_pi, log_prob = self.actor.action_log_prob_from_features(actor_features)
             log_prob = log_prob.view(n_teams, n_agents, 1)
 
             if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
                 ent_coef = torch.exp(self.log_ent_coef.detach())
                 ent_coef_loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean()
-                ent_coef_losses.append(ent_coef_loss.item())
+                ent_coef_losses.append(ent_coef_loss.detach())
                 self.ent_coef_optimizer.zero_grad()
                 ent_coef_loss.backward()
                 self.ent_coef_optimizer.step()
             else:
                 ent_coef = self.ent_coef_tensor
-            ent_coefs.append(ent_coef.item())
+            ent_coefs.append(ent_coef)
 
             with torch.no_grad():
                 # y_i = r_i + gamma (1 - d) (min_k Qbar_k,i(o', a') - alpha log pi(a'_i | o'_i))
-                next_actions, next_log_prob = self.actor.action_log_prob(next_obs.flatten(0, 1))
-                next_actions = next_actions.view(n_teams, n_agents, -1)
-                next_q = torch.min(torch.stack(self.critic_target(next_obs, next_actions)), dim=0).values
+                next_actions, next_log_prob = self.actor.action_log_prob_from_features(next_actor_features)
+                next_q = torch.stack(self.critic_target.q_values(next_embeddings, next_actions)).min(dim=0).values
                 next_q = next_q - ent_coef * next_log_prob.view(n_teams, n_agents, 1)
                 target_q = batch.rewards + (1 - batch.dones) * self.gamma * next_q
 
-            # L_Q = sum_i E[(Q_i(o, a) - y_i)^2], one embedding of o shared by the twin heads
-            embeddings = self.critic.embed(obs)
+            # L_Q = sum_i E[(Q_i(o, a) - y_i)^2]
             current_q = self.critic.q_values(embeddings, batch.actions)
             critic_loss = 0.5 * sum(((q - target_q) ** 2).mean(0).sum() for q in current_q)
-            critic_losses.append(critic_loss.item())
+            critic_losses.append(critic_loss.detach())
             self.critic.optimizer.zero_grad()
             critic_loss.backward()
             self.critic.optimizer.step()
@@ -271,28 +273,36 @@ class HGATSAC(SAC):
             # pass of the critic per update instead of two.
             q_pi = torch.min(torch.stack(self.critic.q_values(embeddings.detach(), actions_pi)), dim=0).values
             actor_loss = (ent_coef * log_prob - q_pi).mean(0).sum()
-            actor_losses.append(actor_loss.item())
+            actor_losses.append(actor_loss.detach())
             self.actor.optimizer.zero_grad()
             actor_loss.backward()
             self.actor.optimizer.step()
 
-            if not (np.isfinite(critic_losses[-1]) and np.isfinite(actor_losses[-1])):
-                raise FloatingPointError(
-                    f"HGATSAC diverged at update {self._n_updates + gradient_step}: critic loss "
-                    f"{critic_losses[-1]}, actor loss {actor_losses[-1]}; lower the learning rate or "
-                    "normalise rewards (VecNormalize)"
-                )
             if gradient_step % self.target_update_interval == 0:
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                polyak_update(*self.policy.target_parameters(), self.tau)
                 polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
 
+        # one device-to-host copy per call, none per gradient step (it would stall a GPU)
+        losses = torch.stack([torch.stack(critic_losses), torch.stack(actor_losses)]).cpu().numpy()
+        bad = np.flatnonzero(~np.isfinite(losses).all(0))
+        if bad.size:
+            step = bad[0]
+            raise FloatingPointError(
+                f"HGATSAC diverged at update {self._n_updates + step}: critic loss {losses[0, step]}, "
+                f"actor loss {losses[1, step]}; lower the learning rate or normalise rewards (VecNormalize)"
+            )
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/ent_coef", np.mean(ent_coefs))
-        self.logger.record("train/actor_loss", np.mean(actor_losses))
-        self.logger.record("train/critic_loss", np.mean(critic_losses))
+        self.logger.record("train/ent_coef", torch.stack(ent_coefs).mean().item())
+        self.logger.record("train/actor_loss", float(losses[1].mean()))
+        self.logger.record("train/critic_loss", float(losses[0].mean()))
         if ent_coef_losses:
-            self.logger.record("train/ent_coef_loss", np.mean(ent_coef_losses))
+            self.logger.record("train/ent_coef_loss", torch.stack(ent_coef_losses).mean().item())
+
+    def actor_embed(self, observations: torch.Tensor) -> torch.Tensor:
+        """Team observations (B, N, D) -> the actor's own embeddings (B, N, E) (unshared encoder)."""
+        features = self.actor.extract_features(observations.flatten(0, 1), self.actor.features_extractor)
+        return features.view(*observations.shape[:2], -1)
 
     def learn(self, total_timesteps: int, callback: Any = None, log_interval: int = 4, **kwargs: Any) -> HGATSAC:
         """SB3's ``learn``; ``log_interval`` counts episodes of each game, not of each agent slot

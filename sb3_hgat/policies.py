@@ -1,7 +1,11 @@
 """HGATPolicy: SB3's squashed-Gaussian actor on HGAT features and a team critic.
 
-The actor is decentralised: it reads only its own observation. The critic takes the whole team,
-observations ``(B, N, D)`` and actions ``(B, N, A)``, and returns per-agent Q values ``(B, N, 1)``:
+The actor is decentralised: it reads only its own observation. By default actor, critic and
+target critic share one HGAT encoder (the paper's Figure 1), trained by the critic's loss only;
+the actor reads its embeddings detached and the target critic has target Q heads on it, as in
+DrQ-v2. An update then makes two HGAT passes (o with a gradient, o' without) instead of four.
+The critic takes the whole team, observations ``(B, N, D)`` and actions ``(B, N, A)``, and
+returns per-agent Q values ``(B, N, 1)``:
 
 - ``critic="central"`` (the paper's, MAAC-style): Q_i(o, a) = f(g(e_i, a_i), x_i), where e_i is the
   HGAT embedding of o_i and x_i is what g(e_i, a_i) gathers by attention over its teammates'
@@ -18,12 +22,14 @@ from typing import Any
 import torch
 from gymnasium import spaces
 from stable_baselines3.common.policies import BaseModel
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
-from stable_baselines3.sac.policies import SACPolicy
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, create_mlp
+from stable_baselines3.common.type_aliases import Schedule
+from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN, Actor, SACPolicy
 from torch import nn
+from torch.distributions import Normal
 
 from sb3_hgat.extractors import HGATExtractor
-from sb3_hgat.hgat import masked_softmax, mlp
+from sb3_hgat.hgat import masked_attention, mlp
 
 CRITICS = ("central", "local")
 
@@ -41,18 +47,51 @@ class TeamAttention(nn.Module):
 
     def forward(self, codes: torch.Tensor) -> torch.Tensor:
         """codes (B, N, C) -> gathered teammate information (B, N, C)."""
-        batch, n, dim = codes.shape
-        head = dim // self.n_heads
-        query = self.query(codes).view(batch, n, 1, self.n_heads, head)
-        keys, values = self.key_value(codes).view(batch, 1, n, 2, self.n_heads, head).unbind(3)
-        scores = (query * keys).sum(-1) * head**-0.5  # (B, N_i, N_j, H)
-        teammates = 1.0 - torch.eye(n, device=codes.device)[None, :, :, None]
-        weights = masked_softmax(scores, teammates.expand_as(scores), dim=2)
-        return (weights[..., None] * values).sum(2).reshape(batch, n, dim)
+        batch, n, _ = codes.shape
+        query = self.query(codes).view(batch, n, self.n_heads, -1)  # one query per agent i
+        keys, values = self.key_value(codes).view(batch, 1, n, 2, self.n_heads, -1).unbind(3)  # j, for every i
+        teammates = 1.0 - torch.eye(n, device=codes.device, dtype=codes.dtype)  # (N_i, N_j): j != i
+        return masked_attention(query, keys, values, teammates)[0]
+
+
+class HGATActor(Actor):
+    """SB3's actor whose heads also run on embeddings computed elsewhere (the shared encoder's)."""
+
+    def get_action_dist_params(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, dict[str, torch.Tensor]]:
+        return self.dist_params(self.extract_features(obs, self.features_extractor))
+
+    def dist_params(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, dict[str, torch.Tensor]]:
+        """Embeddings -> mean, log std and extra arguments of the action distribution (SB3's maths)."""
+        latent_pi = self.latent_pi(features)
+        mean_actions = self.mu(latent_pi)
+        if self.use_sde:
+            return mean_actions, self.log_std, {"latent_sde": latent_pi}
+        return mean_actions, torch.clamp(self.log_std(latent_pi), LOG_STD_MIN, LOG_STD_MAX), {}
+
+    def action_log_prob_from_features(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Embeddings (*, E) -> a ~ pi(. | embedding) (*, A) and its log-probability (*)."""
+        lead = features.shape[:-1]
+        # SB3's distributions sum log-probabilities over dim 1, so they get (rows, E)
+        mean_actions, log_std, kwargs = self.dist_params(features.reshape(-1, features.shape[-1]))
+        if self.use_sde:
+            actions, log_prob = self.action_dist.log_prob_from_params(mean_actions, log_std, **kwargs)
+        else:
+            # SB3's squashed Gaussian, with its Normal built unchecked: the argument checks read
+            # values back to the host, which would stall a GPU at every gradient step
+            dist = self.action_dist
+            dist.distribution = Normal(mean_actions, log_std.exp(), validate_args=False)
+            gaussian_actions = dist.distribution.rsample()
+            actions = torch.tanh(gaussian_actions)
+            log_prob = dist.log_prob(actions, gaussian_actions)
+        return actions.view(*lead, -1), log_prob.view(lead)
 
 
 class TeamCritic(BaseModel):
-    """``n_critics`` Q heads over one embedding of the team's observations (see module docstring)."""
+    """``n_critics`` Q heads over one embedding of the team's observations (see module docstring).
+
+    Its loss always trains its features extractor, shared with the actor or not, so
+    ``share_features_extractor`` (which SB3's policy passes to every critic) changes nothing here.
+    """
 
     features_extractor: BaseFeaturesExtractor
 
@@ -66,7 +105,7 @@ class TeamCritic(BaseModel):
         activation_fn: type[nn.Module] = nn.ReLU,
         normalize_images: bool = True,
         n_critics: int = 2,
-        share_features_extractor: bool = False,
+        share_features_extractor: bool = True,
         critic: str = "central",
         critic_heads: int = 4,
     ) -> None:
@@ -74,7 +113,6 @@ class TeamCritic(BaseModel):
             observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
         )
         self.central = critic == "central"
-        self.share_features_extractor = share_features_extractor
         self.n_critics = n_critics
         action_dim = int(action_space.shape[0])
         code_dim = features_dim
@@ -87,18 +125,12 @@ class TeamCritic(BaseModel):
                 self.encoders.append(mlp([features_dim + action_dim, code_dim], activation_fn))  # g
                 self.attention.append(TeamAttention(code_dim, critic_heads))
                 head_in = 2 * code_dim
-            self.q_networks.append(
-                nn.Sequential(
-                    *mlp([head_in, *net_arch], activation_fn), nn.Linear(net_arch[-1] if net_arch else head_in, 1)
-                )
-            )
+            self.q_networks.append(nn.Sequential(*create_mlp(head_in, 1, net_arch, activation_fn)))
 
     def embed(self, observations: torch.Tensor) -> torch.Tensor:
         """Team observations (B, N, D) -> embeddings (B, N, E), computed once for every Q head."""
         batch, n = observations.shape[:2]
-        with torch.set_grad_enabled(not self.share_features_extractor and torch.is_grad_enabled()):
-            features = self.extract_features(observations.flatten(0, 1), self.features_extractor)
-        return features.view(batch, n, -1)
+        return self.extract_features(observations.flatten(0, 1), self.features_extractor).view(batch, n, -1)
 
     def q_values(self, embeddings: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, ...]:
         """Embeddings (B, N, E) and actions (B, N, A) -> one (B, N, 1) tensor per Q head."""
@@ -119,13 +151,16 @@ class TeamCritic(BaseModel):
 class HGATPolicy(SACPolicy):
     """SAC policy for teams: an HGAT actor and a team critic (``"MlpPolicy"`` for :class:`HGATSAC`).
 
-    Takes SACPolicy's arguments, with HGAT as the default features extractor and ``[128, 128]``
-    networks (paper), plus:
+    Takes SACPolicy's arguments, with HGAT as the default features extractor, ``[128, 128]``
+    networks (paper) and fused Adam. ``share_features_extractor`` defaults to True and means, unlike SB3's SAC
+    (where the actor's loss trains a shared extractor), that the *critic's* loss trains the one
+    encoder and the actor reads it detached; False gives the actor an HGAT of its own. Plus:
 
     :param critic: ``"central"`` (MAAC-style attention over teammates, the paper's) or ``"local"``.
     :param critic_heads: attention heads of the central critic.
     """
 
+    actor: HGATActor
     critic: TeamCritic
     critic_target: TeamCritic
 
@@ -134,6 +169,7 @@ class HGATPolicy(SACPolicy):
         *args: Any,
         net_arch: list[int] | dict[str, list[int]] | None = None,
         features_extractor_class: type[BaseFeaturesExtractor] = HGATExtractor,
+        share_features_extractor: bool = True,
         critic: str = "central",
         critic_heads: int = 4,
         **kwargs: Any,
@@ -142,12 +178,60 @@ class HGATPolicy(SACPolicy):
             raise ValueError(f"critic must be one of {CRITICS}, got {critic!r}")
         self.critic_type = critic
         self.critic_heads = critic_heads
+        if (
+            kwargs.get("optimizer_kwargs") is None
+            and kwargs.get("optimizer_class", torch.optim.Adam) is torch.optim.Adam
+        ):
+            kwargs["optimizer_kwargs"] = {"fused": True}  # one kernel for all parameters: 4x faster steps on CPU
         super().__init__(
             *args,
             net_arch=[128, 128] if net_arch is None else net_arch,
             features_extractor_class=features_extractor_class,
+            share_features_extractor=share_features_extractor,
             **kwargs,
         )
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        if not self.share_features_extractor:
+            return super()._build(lr_schedule)
+        # the critic owns the encoder and its optimizer trains it; the actor's optimizer does not
+        self.critic = self.make_critic()
+        self.actor = self.make_actor(features_extractor=self.critic.features_extractor)
+        heads = [p for name, p in self.actor.named_parameters() if not name.startswith("features_extractor.")]
+        self.actor.optimizer = self.optimizer_class(heads, lr=lr_schedule(1), **self.optimizer_kwargs)
+        self.critic.optimizer = self.optimizer_class(
+            self.critic.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs
+        )
+        # the target critic has target Q heads on the online encoder, as in DrQ-v2
+        self.critic_target = self.make_critic(features_extractor=self.critic.features_extractor)
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        self.critic_target.set_training_mode(False)
+
+    def target_parameters(self) -> tuple[list[nn.Parameter], list[nn.Parameter]]:
+        """The critic's parameters that soft target updates track, and their targets (a shared
+        encoder has no target copy)."""
+        skip = "features_extractor." if self.share_features_extractor else None
+
+        def tracked(critic: TeamCritic) -> list[nn.Parameter]:
+            return [p for name, p in critic.named_parameters() if skip is None or not name.startswith(skip)]
+
+        return tracked(self.critic), tracked(self.critic_target)
+
+    def set_training_mode(self, mode: bool) -> None:
+        """SB3's (actor and critic in train or eval mode) as one flat loop over their modules.
+
+        Every rollout step and every update switch the mode, and nn.Module.train's recursion and
+        attribute checks cost 8 % of a training run; the flag is a plain attribute."""
+        modules = vars(self).get("_flat_modules")
+        if modules is None:
+            modules = self._flat_modules = list({*self.actor.modules(), *self.critic.modules()})
+        for module in modules:
+            object.__setattr__(module, "training", mode)  # what nn.Module.train sets, without the checks
+        self.training = mode
+
+    def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> HGATActor:
+        actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
+        return HGATActor(**actor_kwargs).to(self.device)
 
     def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> TeamCritic:
         critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)

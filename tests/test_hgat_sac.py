@@ -1,5 +1,7 @@
 """HGATSAC: the team critic, the team buffer, runs on every task, seeding, save/load, transfer, errors."""
 
+import traceback
+
 import numpy as np
 import pytest
 import torch
@@ -76,6 +78,56 @@ def test_learn_gives_finite_losses_on_every_task(task):
     values = model.logger.name_to_value
     for key in ("train/critic_loss", "train/actor_loss", "train/ent_coef"):
         assert np.isfinite(values[key]), key
+
+
+def test_the_shared_encoder_is_trained_by_the_critic_loss_only(monkeypatch):
+    model = tiny_model(make_vec_env("navigation", 3, n_envs=2, seed=0)).learn(300)
+    policy = model.policy
+    encoder = policy.critic.features_extractor
+    assert policy.actor.features_extractor is encoder  # one HGAT for actor and critic
+    vector = torch.nn.utils.parameters_to_vector
+    before_encoder, before_heads = vector(encoder.parameters()).clone(), vector(policy.actor.mu.parameters()).clone()
+    monkeypatch.setattr(policy.critic.optimizer, "step", lambda: None)  # the actor's loss alone
+    model.train(3, 64)
+    torch.testing.assert_close(vector(encoder.parameters()), before_encoder, rtol=0, atol=0)
+    assert not torch.equal(vector(policy.actor.mu.parameters()), before_heads)
+    monkeypatch.undo()
+    model.train(3, 64)
+    assert not torch.equal(vector(encoder.parameters()), before_encoder)
+
+
+@pytest.mark.parametrize("shared", [True, False])
+def test_an_update_copies_to_the_host_once_per_call_not_per_gradient_step(monkeypatch, shared):
+    model = tiny_model(
+        make_vec_env("navigation", 3, n_envs=2, seed=0), policy_kwargs={"share_features_extractor": shared}
+    ).learn(300)
+    copies = []
+    for name in ("item", "cpu", "numpy", "tolist", "__bool__", "__float__", "__int__"):
+        original = getattr(torch.Tensor, name)
+
+        def counted(self, *args, _original=original, _name=name, **kwargs):
+            caller = traceback.extract_stack(limit=2)[0].filename
+            if "torch/optim" not in caller:  # Adam's step counter lives on the host by design
+                copies.append(f"{_name} in {caller}")
+            return _original(self, *args, **kwargs)
+
+        monkeypatch.setattr(torch.Tensor, name, counted)
+    model.train(1, 64)
+    one = len(copies)
+    model.train(8, 64)
+    assert len(copies) - one == one, copies
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_a_model_trained_on_cuda_saves_loads_on_the_cpu_and_predicts(tmp_path):
+    env = make_vec_env("navigation", 3, n_envs=2, seed=0)
+    model = tiny_model(env, device="cuda").learn(400)
+    assert next(model.policy.parameters()).is_cuda
+    obs = env.reset()
+    expected = model.predict(obs, deterministic=True)[0]
+    model.save(tmp_path / "nav3")
+    loaded = HGATSAC.load(tmp_path / "nav3", env=env, device="cpu")
+    np.testing.assert_allclose(loaded.predict(obs, deterministic=True)[0], expected, atol=1e-5)
 
 
 def test_same_seed_gives_identical_parameters():
