@@ -1,12 +1,14 @@
 """Throughput, measured as ratios against baselines run in the same process, on one thread.
 
-    python -m benchmarks.throughput env [--seconds 2]     # -> benchmarks/results/env_throughput.md
-    python -m benchmarks.throughput train [--steps 20]    # -> benchmarks/results/train_throughput.md
+    python -m benchmarks.throughput env [--seconds 2]                 # -> benchmarks/results/env_throughput.md
+    python -m benchmarks.throughput train [--steps 20] [--threads 1 2] # -> benchmarks/results/train_throughput.md
+    python -m benchmarks.throughput profile                           # -> benchmarks/results/train_profile.md
 
 ``env``: agent-steps per second of the env layer vs the SuperSuit recipe vs a bare MPE2 loop, all
 stepping ``simple_spread_v3`` (navigation) with the same continuous random actions.
 ``train``: gradient steps per second of HGATSAC vs SB3's ``SAC("MlpPolicy")`` on the same VecEnv,
-the same replay contents and the same batch size (agent rows).
+the same replay contents, the same batch size (agent rows) and the same torch thread count.
+``profile``: torch.profiler's table of one HGATSAC update at the paper's sizes, by operator.
 """
 
 from __future__ import annotations
@@ -125,29 +127,57 @@ def gradient_steps_per_second(model, steps: int, batch_size: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
-def train_table(steps: int, batch_size: int = 1024) -> str:
+def filled_models(n_agents: int, batch_size: int, device: str) -> dict:
+    """HGATSAC and SB3 SAC on their defaults, on one navigation VecEnv, replay filled with real steps."""
     from stable_baselines3 import SAC
 
     from envs import make_vec_env
     from sb3_hgat import HGATSAC
 
+    env = make_vec_env("navigation", n_agents, n_envs=8, seed=0)
+    models = {}
+    for name, cls in (("HGATSAC", HGATSAC), ("SAC", SAC)):
+        models[name] = cls("MlpPolicy", env, seed=0, learning_starts=0, batch_size=batch_size, device=device)
+        models[name].learn(2 * batch_size)  # fill the replay buffer with real transitions
+    return models
+
+
+def train_table(steps: int, threads: list[int], device: str = "cpu", batch_size: int = 1024) -> str:
+    import torch
+
     rows = []
     for n_agents in (3, 15):
-        env = make_vec_env("navigation", n_agents, n_envs=8, seed=0)
-        models = {}
-        for name, cls in (("HGATSAC", HGATSAC), ("SAC", SAC)):
-            models[name] = cls("MlpPolicy", env, seed=0, learning_starts=0, batch_size=batch_size)
-            models[name].learn(2 * batch_size)  # fill the replay buffer with real transitions
-        rates = best_of(
-            {name: lambda m=m: gradient_steps_per_second(m, steps, batch_size) for name, m in models.items()}
-        )
-        rows.append(
-            f"| {n_agents} | {batch_size} | {rates['HGATSAC']:.2f} | {rates['SAC']:.2f} "
-            f"| {rates['SAC'] / rates['HGATSAC']:.1f} |"
-        )
-        print(rows[-1], flush=True)
-    header = ["N", "batch (agent rows)", "HGATSAC steps/s", "SB3 SAC steps/s", "HGATSAC step cost / SAC step cost"]
+        models = filled_models(n_agents, batch_size, device)
+        for n_threads in threads:
+            torch.set_num_threads(n_threads)
+            rates = best_of(
+                {name: lambda m=m: gradient_steps_per_second(m, steps, batch_size) for name, m in models.items()}
+            )
+            rows.append(
+                f"| {n_agents} | {batch_size} | {n_threads} | {rates['HGATSAC']:.2f} | {rates['SAC']:.2f} "
+                f"| {rates['SAC'] / rates['HGATSAC']:.1f} |"
+            )
+            print(rows[-1], flush=True)
+    header = [
+        "N",
+        "batch (agent rows)",
+        "torch threads (both)",
+        "HGATSAC steps/s",
+        "SB3 SAC steps/s",
+        "HGATSAC step cost / SAC step cost",
+    ]
     return "\n".join(markdown_table(header, rows))
+
+
+def profile_table(steps: int, batch_size: int = 1024, n_agents: int = 3) -> str:
+    """torch.profiler's operator table over ``steps`` HGATSAC updates at the paper's sizes."""
+    from torch.profiler import profile
+
+    model = filled_models(n_agents, batch_size, "cpu")["HGATSAC"]
+    model.train(2, batch_size)  # warm-up
+    with profile() as prof:
+        model.train(steps, batch_size)
+    return prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=20)
 
 
 def machine() -> str:
@@ -156,34 +186,64 @@ def machine() -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("part", choices=["env", "train"], help="what to measure")
+    parser.add_argument("part", choices=["env", "train", "profile"], help="what to measure")
     parser.add_argument("--seconds", type=float, default=2.0, help="env: timing window per cell")
-    parser.add_argument("--steps", type=int, default=20, help="train: gradient steps timed per cell")
+    parser.add_argument("--steps", type=int, default=20, help="train, profile: gradient steps timed per cell")
+    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2], help="train: torch thread counts")
+    parser.add_argument("--device", default="cpu", help="train: torch device of both models (cpu, cuda)")
     args = parser.parse_args()
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
     import torch
 
     torch.set_num_threads(1)
     RESULTS.mkdir(exist_ok=True)
     if args.part == "train":
-        write_train(args.steps, torch.get_num_threads())
+        write_train(args.steps, args.threads, args.device)
+    elif args.part == "profile":
+        write_profile(args.steps)
     else:
         write_env(args.seconds)
 
 
-def write_train(steps: int, threads: int) -> None:
-    table = train_table(steps)
+def device_name(device: str) -> str:
+    import torch
+
+    if device.startswith("cuda"):
+        return torch.cuda.get_device_name(torch.device(device))
+    return machine()
+
+
+def write_train(steps: int, threads: list[int], device: str) -> None:
+    table = train_table(steps, threads, device)
+    name = "train_throughput.md" if device == "cpu" else f"train_throughput_{device.split(':')[0]}.md"
     text = f"""# Training throughput: gradient steps per second, HGATSAC vs SB3 SAC
 
-Machine: {machine()}; torch {threads} thread(s). Command: `python -m benchmarks.throughput train --steps {steps}`.
+Device: {device_name(device)}. Command: `python -m benchmarks.throughput train --steps {steps} \
+--threads {" ".join(map(str, threads))}{"" if device == "cpu" else f" --device {device}"}`.
 Navigation, 8 games, both algorithms on their defaults (HGATSAC: HGAT 128-dim, 4 heads, 3 hops,
-central attention critic, [128, 128] heads; SAC: [256, 256] MLPs), the same batch of 1024 agent
-rows (HGATSAC: 1024 // N whole teams), replay filled with 2048 real agent-steps first; the two
-are timed in turn, three rounds of {steps} gradient steps each, and each keeps its best rate.
+one encoder shared by actor and critic, central attention critic, [128, 128] heads; SAC:
+[256, 256] MLPs), the same batch of 1024 agent rows (HGATSAC: 1024 // N whole teams), replay
+filled with 2048 real agent-steps first. Each row gives both sides the same torch thread count;
+the two are timed in turn, three rounds of {steps} gradient steps each, and each keeps its best rate.
 
 {table}
 """
-    (RESULTS / "train_throughput.md").write_text(text)
+    (RESULTS / name).write_text(text)
+    print(text)
+
+
+def write_profile(steps: int) -> None:
+    table = profile_table(steps)
+    text = f"""# Where an HGATSAC update spends its time
+
+`python -m benchmarks.throughput profile --steps {steps}` on {machine()}, one torch thread:
+torch.profiler over {steps} updates at the paper's sizes (navigation N = 3, batch 1024 agent
+rows, HGAT 128-dim, 4 heads, 3 hops, shared encoder, central critic), operators by self time.
+
+```
+{table}
+```
+"""
+    (RESULTS / "train_profile.md").write_text(text)
     print(text)
 
 

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import EveryNTimesteps
 from stable_baselines3.common.vec_env import VecEnv
 
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -89,11 +89,12 @@ def evaluate(model: Any, env: VecEnv, n_episodes: int = 100, deterministic: bool
     )
 
 
-class TeamEvalCallback(BaseCallback):
+class TeamEvalCallback(EveryNTimesteps):
     """Evaluate every ``eval_freq`` agent-steps; log ``eval/success_rate``, ``eval/mel``,
     ``eval/mean_return`` to SB3's logger (TensorBoard shows them) and optionally stop training
     once the success rate reaches ``success_threshold``. With ``eval_seed`` every evaluation plays
-    the same games, so the points of a curve differ by the policy only.
+    the same games, so the points of a curve differ by the policy only. SB3's ``EveryNTimesteps``
+    keeps the schedule; the evaluation is this callback's own event.
     """
 
     def __init__(
@@ -105,19 +106,15 @@ class TeamEvalCallback(BaseCallback):
         eval_seed: int | None = None,
         verbose: int = 0,
     ) -> None:
-        super().__init__(verbose)
+        super().__init__(eval_freq, callback=None)  # type: ignore[arg-type]
+        self.verbose = verbose
         self.eval_env = eval_env
         self.eval_seed = eval_seed
-        self.eval_freq = eval_freq
         self.n_eval_episodes = n_eval_episodes
         self.success_threshold = success_threshold
         self.history: list[tuple[int, Evaluation]] = []
-        self._next = eval_freq
 
-    def _on_step(self) -> bool:
-        if self.num_timesteps < self._next:
-            return True
-        self._next += self.eval_freq
+    def _on_event(self) -> bool:
         if self.eval_seed is not None:
             self.eval_env.seed(self.eval_seed)
         result = evaluate(self.model, self.eval_env, self.n_eval_episodes)

@@ -28,15 +28,13 @@ class TrialEvalCallback(TeamEvalCallback):
         self.pruned = False
         self.last_score: float | None = None
 
-    def _on_step(self) -> bool:
-        evaluations = len(self.history)
-        keep_going = super()._on_step()
-        if len(self.history) > evaluations:
-            self.last_score = score(self.history[-1][1])
-            self.trial.report(self.last_score, self.num_timesteps)
-            if self.trial.should_prune():
-                self.pruned = True
-                return False
+    def _on_event(self) -> bool:
+        keep_going = super()._on_event()
+        self.last_score = score(self.history[-1][1])
+        self.trial.report(self.last_score, self.num_timesteps)
+        if self.trial.should_prune():
+            self.pruned = True
+            return False
         return keep_going
 
 
