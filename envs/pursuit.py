@@ -11,10 +11,10 @@ default (flee the nearest pursuers, stay inside the arena). The prey keep MPE2's
 pursuers 1.0) but, by default, a lower acceleration than MPE2's (``prey_accel`` 1.5 instead of 4.0;
 pursuers 3.0): faster but less agile, so cooperation can corner them. Both are adjustable.
 
-Calibration, 3 pursuers, 25 steps, 200 episodes, seeds 0-199 (``python -m envs.pursuit``): the
-scripted :func:`chase` heuristic (pursuers split over the prey and chase, then all chase the last
-one) succeeds in 66.5 % of episodes with the default prey (33.5 % at prey_accel 2.5, 16.5 % at
-MPE2's 4.0), uniformly random pursuers in 0 %.
+Calibration, 25 steps, 200 episodes, seeds 0-199 (``python -m envs.pursuit``): the scripted
+:func:`chase` heuristic (pursuers split over the prey and chase, then all chase the last one)
+succeeds in 66.5 % of episodes with 3 pursuers and the default prey (33.5 % at prey_accel 2.5,
+16.5 % at MPE2's 4.0) and in 85.0 % with 4 pursuers; uniformly random pursuers in 0 %.
 """
 
 from __future__ import annotations
@@ -164,8 +164,8 @@ def _success_rate(policy: str, episodes: int, n_agents: int = 3, seed: int = 0, 
 
 
 if __name__ == "__main__":
-    for accel in (1.5, 2.5, 4.0):
-        print(
-            f"prey_accel={accel}: chase {_success_rate('chase', 200, prey_accel=accel):.1%}, "
-            f"random {_success_rate('random', 200, prey_accel=accel):.1%}"
-        )
+    for n_agents in (3, 4):
+        for accel in (1.5, 2.5, 4.0):
+            chase_rate = _success_rate("chase", 200, n_agents, prey_accel=accel)
+            random_rate = _success_rate("random", 200, n_agents, prey_accel=accel)
+            print(f"{n_agents} pursuers, prey_accel={accel}: chase {chase_rate:.1%}, random {random_rate:.1%}")

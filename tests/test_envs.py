@@ -183,3 +183,13 @@ def test_generic_mpe2_env_gets_default_groups():
 def test_bad_input_raises_with_a_clear_message(call, message):
     with pytest.raises((ValueError, TypeError), match=message):
         call()
+
+
+@pytest.mark.parametrize("task, n_agents", [("line", 5), ("polygon", 4), ("navigation", 3)])
+def test_the_scripted_team_that_knows_every_position_solves_the_formations(task, n_agents):
+    from envs.scripted import ceiling
+
+    result = ceiling(task, n_agents, episodes=100)
+    # this validates the success rules and the ceiling code: the tasks are solvable within 25 steps
+    assert result["success_rate"] >= 0.95, result
+    assert 5 < result["mel"] < 25
