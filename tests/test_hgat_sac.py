@@ -13,6 +13,7 @@ from pettingzoo import ParallelEnv
 from envs import TASKS, make_vec_env
 from sb3_hgat import HGATSAC, MultiAgentReplayBuffer
 from sb3_hgat.layout import EntityGroup, EntityLayout, GraphBox
+from sb3_hgat.policies import TeamAttention
 
 
 def tiny_model(env, **kwargs):
@@ -33,6 +34,19 @@ def test_a_teammates_action_changes_q_only_under_the_central_critic(critic):
     changed = not torch.allclose(q_before[:, 0], q_after[:, 0])
     assert changed == (critic == "central")
     assert not torch.allclose(q_before[:, 2], q_after[:, 2])  # its own action always matters
+
+
+@pytest.mark.parametrize("n_agents", [1, 3, 7])
+def test_team_attention_gives_the_same_values_fused_and_elementwise(monkeypatch, n_agents):
+    torch.manual_seed(0)
+    attention = TeamAttention(16, 4)
+    codes = torch.randn(5, n_agents, 16)
+    monkeypatch.setattr(TeamAttention, "fused_min_agents", 1000)
+    elementwise = attention(codes)
+    monkeypatch.setattr(TeamAttention, "fused_min_agents", 2)
+    torch.testing.assert_close(attention(codes), elementwise, atol=1e-5, rtol=1e-5)
+    if n_agents == 1:  # a lone agent has no teammate to hear from
+        assert (elementwise == 0).all()
 
 
 def test_sampled_team_batch_equals_what_was_stored():
