@@ -12,7 +12,8 @@ returns per-agent Q values ``(B, N, 1)``:
   g(e_j, a_j), j != i; so every agent's value sees the whole team.
 - ``critic="local"``: Q_i(o_i, a_i) on HGAT features, SB3's per-agent critic (an ablation).
 
-The twin Q heads share one embedding of the observations, computed once per call.
+The twin Q heads share one embedding of the observations, computed once per call, and run as
+one batched computation (stacked weights).
 """
 
 from __future__ import annotations
@@ -22,20 +23,44 @@ from typing import Any
 import torch
 from gymnasium import spaces
 from stable_baselines3.common.policies import BaseModel
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, create_mlp
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import Schedule
 from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN, Actor, SACPolicy
 from torch import nn
 from torch.distributions import Normal
 
 from sb3_hgat.extractors import HGATExtractor
-from sb3_hgat.hgat import masked_attention, mlp
+from sb3_hgat.hgat import masked_attention
 
 CRITICS = ("central", "local")
 
 
+class StackedLinear(nn.Module):
+    """``n`` independent linear layers, initialised as ``nn.Linear`` is, applied to ``n`` inputs in
+    one batched matmul: (n, R, in) -> (n, R, out). The twin Q heads run through these together,
+    half the operations of running them one after the other."""
+
+    def __init__(self, n: int, in_features: int, out_features: int) -> None:
+        super().__init__()
+        bound = in_features**-0.5
+        self.weight = nn.Parameter(torch.empty(n, in_features, out_features).uniform_(-bound, bound))
+        self.bias = nn.Parameter(torch.empty(n, 1, out_features).uniform_(-bound, bound))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.baddbmm(self.bias, x, self.weight)
+
+
+def stacked_mlp(n: int, sizes: list[int], activation_fn: type[nn.Module]) -> nn.Sequential:
+    """``n`` MLPs of ``sizes`` (no activation after the last layer) as stacked layers."""
+    layers: list[nn.Module] = []
+    for n_in, n_out in zip(sizes[:-1], sizes[1:]):
+        layers += [StackedLinear(n, n_in, n_out), activation_fn()]
+    return nn.Sequential(*layers[:-1])
+
+
 class TeamAttention(nn.Module):
-    """Each agent's (embedding, action) code attends over its teammates' codes (never itself).
+    """Each agent's (embedding, action) code attends over its teammates' codes (never itself), for
+    ``n_critics`` critics at once, each with its own weights.
 
     Teams of ``fused_min_agents`` or more go through torch's fused ``scaled_dot_product_attention``
     (3-5x faster there, measured); smaller ones through the elementwise form, faster for them.
@@ -43,26 +68,27 @@ class TeamAttention(nn.Module):
 
     fused_min_agents = 5
 
-    def __init__(self, dim: int, n_heads: int) -> None:
+    def __init__(self, dim: int, n_heads: int, n_critics: int = 1) -> None:
         super().__init__()
         if dim % n_heads:
             raise ValueError(f"critic embedding ({dim}) must be divisible by critic_heads ({n_heads})")
         self.n_heads = n_heads
-        self.query = nn.Linear(dim, dim)
-        self.key_value = nn.Linear(dim, 2 * dim)
+        self.query = StackedLinear(n_critics, dim, dim)
+        self.key_value = StackedLinear(n_critics, dim, 2 * dim)
 
     def forward(self, codes: torch.Tensor) -> torch.Tensor:
-        """codes (B, N, C) -> gathered teammate information (B, N, C)."""
-        batch, n, _ = codes.shape
-        query = self.query(codes).view(batch, n, self.n_heads, -1)  # (B, N, H, d)
-        keys, values = self.key_value(codes).view(batch, n, 2, self.n_heads, -1).unbind(2)
+        """codes (K, B, N, C), one set per critic -> gathered teammate information (K, B, N, C)."""
+        k, batch, n, _ = codes.shape
+        flat = codes.reshape(k, batch * n, -1)
+        query = self.query(flat).view(k, batch, n, self.n_heads, -1)  # (K, B, N, H, d)
+        keys, values = self.key_value(flat).view(k, batch, n, 2, self.n_heads, -1).unbind(3)
         teammates = ~torch.eye(n, dtype=torch.bool, device=codes.device)  # (N_i, N_j): j != i
         if n >= self.fused_min_agents:
-            heads_first = [t.transpose(1, 2) for t in (query, keys, values)]  # (B, H, N, d)
+            heads_first = [t.flatten(0, 1).transpose(1, 2) for t in (query, keys, values)]  # (K B, H, N, d)
             out = nn.functional.scaled_dot_product_attention(*heads_first, attn_mask=teammates)
-            return out.transpose(1, 2).flatten(-2)
+            return out.transpose(1, 2).reshape(codes.shape)
         # keys and values of every j, broadcast over the observers i
-        return masked_attention(query, keys.unsqueeze(1), values.unsqueeze(1), teammates.to(codes.dtype))[0]
+        return masked_attention(query, keys.unsqueeze(2), values.unsqueeze(2), teammates.to(codes.dtype))[0]
 
 
 class HGATActor(Actor):
@@ -125,18 +151,14 @@ class TeamCritic(BaseModel):
         )
         self.central = critic == "central"
         self.n_critics = n_critics
-        action_dim = int(action_space.shape[0])
-        code_dim = features_dim
-        self.encoders = nn.ModuleList()
-        self.attention = nn.ModuleList()
-        self.q_networks = nn.ModuleList()
-        for _ in range(n_critics):
-            head_in = features_dim + action_dim
-            if self.central:
-                self.encoders.append(mlp([features_dim + action_dim, code_dim], activation_fn))  # g
-                self.attention.append(TeamAttention(code_dim, critic_heads))
-                head_in = 2 * code_dim
-            self.q_networks.append(nn.Sequential(*create_mlp(head_in, 1, net_arch, activation_fn)))
+        head_in = features_dim + int(action_space.shape[0])
+        if self.central:
+            code_dim = features_dim
+            # g of every critic in one matmul (they read the same input), then their attention
+            self.encoder = nn.Sequential(nn.Linear(head_in, n_critics * code_dim), activation_fn())
+            self.attention = TeamAttention(code_dim, critic_heads, n_critics)
+            head_in = 2 * code_dim
+        self.q_networks = stacked_mlp(n_critics, [head_in, *net_arch, 1], activation_fn)
 
     def embed(self, observations: torch.Tensor) -> torch.Tensor:
         """Team observations (B, N, D) -> embeddings (B, N, E), computed once for every Q head."""
@@ -146,14 +168,13 @@ class TeamCritic(BaseModel):
     def q_values(self, embeddings: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, ...]:
         """Embeddings (B, N, E) and actions (B, N, A) -> one (B, N, 1) tensor per Q head."""
         pairs = torch.cat([embeddings, actions], dim=-1)
-        out = []
-        for k in range(self.n_critics):
-            if self.central:
-                codes = self.encoders[k](pairs)
-                out.append(self.q_networks[k](torch.cat([codes, self.attention[k](codes)], dim=-1)))
-            else:
-                out.append(self.q_networks[k](pairs))
-        return tuple(out)
+        batch, n, _ = pairs.shape
+        if self.central:
+            codes = self.encoder(pairs).view(batch, n, self.n_critics, -1).permute(2, 0, 1, 3)  # (K, B, N, C)
+            heads_in = torch.cat([codes, self.attention(codes)], dim=-1).flatten(1, 2)  # (K, B N, 2C)
+        else:
+            heads_in = pairs.flatten(0, 1).expand(self.n_critics, -1, -1)
+        return self.q_networks(heads_in).view(self.n_critics, batch, n, 1).unbind(0)
 
     def forward(self, observations: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, ...]:
         return self.q_values(self.embed(observations), actions)

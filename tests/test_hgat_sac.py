@@ -39,8 +39,8 @@ def test_a_teammates_action_changes_q_only_under_the_central_critic(critic):
 @pytest.mark.parametrize("n_agents", [1, 3, 7])
 def test_team_attention_gives_the_same_values_fused_and_elementwise(monkeypatch, n_agents):
     torch.manual_seed(0)
-    attention = TeamAttention(16, 4)
-    codes = torch.randn(5, n_agents, 16)
+    attention = TeamAttention(16, 4, n_critics=2)
+    codes = torch.randn(2, 5, n_agents, 16)
     monkeypatch.setattr(TeamAttention, "fused_min_agents", 1000)
     elementwise = attention(codes)
     monkeypatch.setattr(TeamAttention, "fused_min_agents", 2)
