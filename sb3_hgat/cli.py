@@ -177,9 +177,17 @@ def report(result: Any) -> str:
 
 # -- commands ----------------------------------------------------------------------------------
 def train_once(
-    config: dict[str, Any], out: Path, progress_bar: bool, model: Any = None, threshold: float | None = None
+    config: dict[str, Any],
+    out: Path,
+    progress_bar: bool,
+    model: Any = None,
+    threshold: float | None = None,
+    verbose: int = 0,
 ):
-    """Train (a new model, or go on with ``model``), evaluate, and write every artefact under ``out``."""
+    """Train (a new model, or go on with ``model``), evaluate, and write every artefact under ``out``.
+
+    The terminal gets the progress bar and one line per evaluation; SB3's table of training
+    statistics goes to TensorBoard, and also to the terminal with ``verbose=1``."""
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
     from sb3_hgat.evaluation import TeamEvalCallback, evaluate
@@ -187,8 +195,9 @@ def train_once(
     out.mkdir(parents=True, exist_ok=True)
     env = make_envs(config, seed=config["seed"])
     if model is None:
-        model = new_model(config, env, tensorboard_log=str(out / "tb"))
+        model = new_model(config, env, tensorboard_log=str(out / "tb"), verbose=verbose)
     model.tensorboard_log = str(out / "tb")
+    model.verbose = verbose
     eval_env = make_eval_envs(config, config["eval_episodes"])
     evaluator = TeamEvalCallback(
         eval_env, config["eval_freq"], config["eval_episodes"], threshold, eval_seed=EVAL_SEED, verbose=1
@@ -221,7 +230,7 @@ def cmd_train(args: argparse.Namespace) -> None:
         if value is not None:
             config[key] = value
     out = Path(args.out or f"runs/{config['task']}{config['n_agents']}-seed{config['seed']}")
-    _, result, summary = train_once(config, out, progress_bar=not args.no_progress_bar)
+    _, result, summary = train_once(config, out, progress_bar=not args.no_progress_bar, verbose=args.verbose)
     print(
         f"{config['task']} with {config['n_agents']} agents, {summary['timesteps']} agent-steps "
         f"in {summary['train_seconds'] / 60:.1f} min:"
@@ -274,12 +283,16 @@ def cmd_curriculum(args: argparse.Namespace) -> None:
         stage_out = out / f"stage-{n}"
         if model is not None:
             model = carry_over(model, make_envs(stage, seed=stage["seed"]), out / "carry.zip")
-        model, result, summary = train_once(stage, stage_out, not args.no_progress_bar, model, args.threshold)
+        model, result, summary = train_once(
+            stage, stage_out, not args.no_progress_bar, model, args.threshold, args.verbose
+        )
         rows.append({"stage": n, **result.as_dict(), "timesteps": summary["timesteps"]})
         print(f"stage N={n}: {report(result)}")
     # the comparison: the whole curriculum's budget spent from scratch on the last team size
     scratch_config = dict(config, n_agents=stages[-1], timesteps=sum(r["timesteps"] for r in rows))
-    _, scratch, _ = train_once(scratch_config, out / f"scratch-{stages[-1]}", not args.no_progress_bar)
+    _, scratch, _ = train_once(
+        scratch_config, out / f"scratch-{stages[-1]}", not args.no_progress_bar, verbose=args.verbose
+    )
     print(f"from scratch N={stages[-1]}, same {scratch_config['timesteps']} agent-steps: {report(scratch)}")
     (out / "curriculum.json").write_text(
         json.dumps({"stages": rows, "scratch": {"n_agents": stages[-1], **scratch.as_dict()}}, indent=2)
@@ -341,8 +354,18 @@ def cmd_attention(args: argparse.Namespace) -> None:
     print(f"attention at step {steps} -> {args.out}")
 
 
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """argparse's defaults in the help, except for flags and where the default is None (the
+    help text states it)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default is None or action.nargs == 0:
+            return action.help
+        return super()._get_help_string(action)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    fmt = argparse.ArgumentDefaultsHelpFormatter
+    fmt = HelpFormatter
     parser = argparse.ArgumentParser(prog="sb3-hgat", description=__doc__.split("\n")[0], formatter_class=fmt)
     parser.add_argument(
         "--threads", type=int, default=1, help="torch threads (the networks are small: one is fastest on CPU)"
@@ -361,6 +384,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--hyperparams", help="YAML file of settings (a run's hyperparams.yaml, tune's best.yaml)")
     train.add_argument("--out", help="output folder (default runs/TASKN-seedS)")
     train.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
+    train.add_argument("--verbose", action="store_const", const=1, default=0, help="print SB3's training table too")
     train.set_defaults(func=cmd_train)
 
     evaluate = sub.add_parser("evaluate", help="S%%, MEL and return of a saved model", formatter_class=fmt)
@@ -383,6 +407,9 @@ def build_parser() -> argparse.ArgumentParser:
     curriculum.add_argument("--hyperparams", help="YAML file of settings")
     curriculum.add_argument("--out", default="runs/curriculum", help="output folder")
     curriculum.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
+    curriculum.add_argument(
+        "--verbose", action="store_const", const=1, default=0, help="print SB3's training table too"
+    )
     curriculum.set_defaults(func=cmd_curriculum)
 
     for name, help_text, default_out in (

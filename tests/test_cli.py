@@ -44,7 +44,10 @@ def test_train_writes_every_artefact_and_its_hyperparams_reload(capsys, trained,
     assert any((trained / "tb").rglob("events.out.tfevents.*"))
     summary = json.loads((trained / "evaluation.json").read_text())
     assert summary["n_episodes"] == 4 and summary["task"] == "navigation" and len(summary["history"]) == 2
-    assert "S% = " in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "S% = " in printed
+    # one line per evaluation, and SB3's statistics table only in TensorBoard (or with --verbose)
+    assert printed.count("eval at ") == 2 and "rollout/" not in printed and "train/" not in printed
     saved = yaml.safe_load((trained / "hyperparams.yaml").read_text())
     assert saved["timesteps"] == 800 and saved["algorithm"]["batch_size"] == 64
     assert load_hyperparams(str(trained / "hyperparams.yaml")) == saved  # reloadable as it is
@@ -141,6 +144,13 @@ def test_curriculum_carries_the_weights_across_team_sizes(tmp_path, tiny_yaml):
     report = json.loads((out / "curriculum.json").read_text())
     assert [row["stage"] for row in report["stages"]] == [3, 4] and report["scratch"]["n_agents"] == 4
     assert HGATSAC.load(out / "stage-4" / "model.zip").n_agents == 4
+
+
+def test_help_states_each_default_once(capsys):
+    with pytest.raises(SystemExit):
+        main(["train", "--help"])
+    text = capsys.readouterr().out
+    assert "(default: None)" not in text and "(default 3)" in text and "(default: False)" not in text
 
 
 def test_user_errors_are_one_clear_line(trained, tmp_path, capsys):

@@ -120,6 +120,11 @@ def test_sb3_sac_learns_on_every_task(task):
     model = SAC("MlpPolicy", env, seed=0, learning_starts=200, batch_size=64, policy_kwargs={"net_arch": [32, 32]})
     model.learn(2_000)
     assert model.num_timesteps >= 2_000
+    values = model.logger.name_to_value
+    assert np.isfinite(values["train/critic_loss"]) and np.isfinite(values["train/actor_loss"])
+    assert model.replay_buffer.size() * env.num_envs >= 2_000 - env.num_envs  # every slot's transitions kept
+    actions, _ = model.predict(env.reset(), deterministic=True)
+    assert actions.shape == (env.num_envs, 5) and ((actions >= 0) & (actions <= 1)).all()
 
 
 def test_works_under_vec_monitor_and_vec_normalize():

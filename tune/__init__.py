@@ -1,1 +1,1 @@
-"""Optuna tuning of sb3-hgat runs (search space, objective, CLI): not built yet, see issue 4."""
+"""Optuna tuning of sb3-hgat runs: search space, objective, workers on shared storages, report."""
