@@ -184,9 +184,10 @@ class HGATPolicy(SACPolicy):
     """SAC policy for teams: an HGAT actor and a team critic (``"MlpPolicy"`` for :class:`HGATSAC`).
 
     Takes SACPolicy's arguments, with HGAT as the default features extractor, ``[128, 128]``
-    networks (paper) and fused Adam. ``share_features_extractor`` defaults to True and means, unlike SB3's SAC
-    (where the actor's loss trains a shared extractor), that the *critic's* loss trains the one
-    encoder and the actor reads it detached; False gives the actor an HGAT of its own. Plus:
+    networks (paper) and fused Adam. ``share_features_extractor`` defaults to True and means,
+    unlike SB3's SAC (where the actor's loss trains a shared extractor), that the *critic's* loss
+    trains the one encoder and the actor reads it detached; False gives the actor an HGAT of its
+    own. Plus:
 
     :param critic: ``"central"`` (MAAC-style attention over teammates, the paper's) or ``"local"``.
     :param critic_heads: attention heads of the central critic.
