@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 from mpe2 import simple_spread_v3
 
-from sb3_hgat.mpe import MPEGraphEnv, force_to_action
+from envs.control import steer_to_slots
+from sb3_hgat.mpe import MPEGraphEnv
 
 COVER_RADIUS = 0.1
 
@@ -39,18 +40,14 @@ def scripted_navigation(observations: np.ndarray, n_agents: int, gain: float = 4
     landmarks and brake on arrival. ``observations (games * n_agents, D)`` -> actions ``(..., 5)``.
 
     It shows the task is solvable and checks the metric code (its S% is near 100)."""
-    from scipy.optimize import linear_sum_assignment
-
     from sb3_hgat.layout import EntityGroup, EntityLayout
 
     layout = EntityLayout(4, (EntityGroup("agents", n_agents - 1, 4), EntityGroup("landmarks", n_agents, 4)))
     own, groups = layout.unpack(observations)
     pos, vel = own[:, :2], own[:, 2:]
     landmarks = pos[:, None, :] + groups["landmarks"].features[..., :2]  # absolute, (A, L, 2)
-    targets = np.empty_like(pos)
+    actions = np.empty((len(observations), 5), dtype=np.float32)
     for game in range(len(observations) // n_agents):  # one small assignment per game
         rows = slice(game * n_agents, (game + 1) * n_agents)
-        dist = np.linalg.norm(pos[rows, None, :] - landmarks[rows][0][None], axis=-1)
-        agent, landmark = linear_sum_assignment(dist)
-        targets[rows][agent] = landmarks[rows][0][landmark]
-    return force_to_action(np.clip(gain * (targets - pos) - damping * vel, -1, 1))
+        actions[rows] = steer_to_slots(pos[rows], vel[rows], landmarks[rows][0], gain, damping)
+    return actions

@@ -14,22 +14,11 @@ import argparse
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
+from envs.control import steer_to_slots
 from envs.pursuit import chase
 from envs.tasks import get_task, make_env
-from sb3_hgat.mpe import MPEGraphEnv, force_to_action
-
-
-def pd_to_slots(game: MPEGraphEnv, slots: np.ndarray, gain: float = 3.0, damping: float = 0.8) -> np.ndarray:
-    """MPE2 actions ``(N, 5)`` that steer the N agents to ``slots (N', 2)`` under the assignment
-    of least total distance."""
-    n = game.n_agents
-    pos, vel = game.pos[:n], game.vel[:n]
-    agents, chosen = linear_sum_assignment(np.linalg.norm(pos[:, None] - slots[None], axis=-1))
-    targets = pos.copy()  # an agent without a slot (fewer slots than agents) holds its place
-    targets[agents] = slots[chosen]
-    return force_to_action(np.clip(gain * (targets - pos) - damping * vel, -1.0, 1.0))
+from sb3_hgat.mpe import MPEGraphEnv
 
 
 def scripted_actions(game: MPEGraphEnv) -> np.ndarray:
@@ -37,9 +26,9 @@ def scripted_actions(game: MPEGraphEnv) -> np.ndarray:
     task = game.metadata["name"]
     n = game.n_agents
     if task == "navigation":
-        return pd_to_slots(game, game.pos[n : 2 * n])
+        return steer_to_slots(game.pos[:n], game.vel[:n], game.pos[n : 2 * n])
     if task in ("line", "polygon"):
-        return pd_to_slots(game, game.slots())
+        return steer_to_slots(game.pos[:n], game.vel[:n], game.slots())
     if task == "pursuit":
         return chase(game)
     raise ValueError(f"no scripted team for task {task!r}")
