@@ -15,7 +15,7 @@ import numpy as np
 from mpe2 import simple_spread_v3
 
 from envs.control import steer_to_slots
-from sb3_hgat.mpe import MPEGraphEnv
+from sb3_hgat.mpe import MPEGraphEnv, force_to_action
 
 COVER_RADIUS = 0.1
 
@@ -49,5 +49,5 @@ def scripted_navigation(observations: np.ndarray, n_agents: int, gain: float = 4
     actions = np.empty((len(observations), 5), dtype=np.float32)
     for game in range(len(observations) // n_agents):  # one small assignment per game
         rows = slice(game * n_agents, (game + 1) * n_agents)
-        actions[rows] = steer_to_slots(pos[rows], vel[rows], landmarks[rows][0], gain, damping)
+        actions[rows] = force_to_action(steer_to_slots(pos[rows], vel[rows], landmarks[rows][0], gain, damping))
     return actions

@@ -25,7 +25,7 @@ import numpy as np
 from mpe2 import simple_tag_v3
 from scipy.optimize import linear_sum_assignment
 
-from sb3_hgat.mpe import MPEGraphEnv, force_to_action
+from sb3_hgat.mpe import MPEGraphEnv
 
 N_PREY = 2
 N_OBSTACLES = 2
@@ -36,10 +36,10 @@ DEFAULT_PREY_ACCEL = 1.5
 ARENA = 0.8  # prey steer back beyond this |coordinate|
 
 
-def direction_to_action(direction: np.ndarray) -> np.ndarray:
-    """MPE2 continuous actions ``(..., 5)`` = [no-op, -x, +x, -y, +y] that push along ``direction (..., 2)``."""
+def unit(direction: np.ndarray) -> np.ndarray:
+    """``direction (..., 2)`` scaled to length 1: the strongest push that way."""
     norm = np.linalg.norm(direction, axis=-1, keepdims=True)
-    return force_to_action(direction / np.maximum(norm, 1e-8))
+    return direction / np.maximum(norm, 1e-8)
 
 
 class PursuitEnv(MPEGraphEnv):
@@ -123,12 +123,12 @@ class ScriptedEscape:
         flee = (away / np.maximum(dist, 1e-3)[..., None] ** 3).sum(axis=1)
         flee /= np.maximum(np.linalg.norm(flee, axis=-1, keepdims=True), 1e-8)
         wall = -self.wall_gain * (prey - np.clip(prey, -ARENA, ARENA))
-        actions = direction_to_action(flee + wall)
+        actions = game.from_force(unit(flee + wall))
         return {name: actions[i] for i, name in enumerate(game.prey_names) if name in observations}
 
 
 def chase(env: Any) -> np.ndarray:
-    """Scripted pursuers ``(P, 5)``: split evenly over the prey not yet caught (nearest pursuers by
+    """Scripted pursuers' forces ``(P, 2)``: split evenly over the prey not yet caught (nearest pursuers by
     Hungarian assignment) and run at where each prey is heading."""
     game = env.unwrapped
     n = game.n_agents
@@ -142,7 +142,7 @@ def chase(env: Any) -> np.ndarray:
     target = np.empty(n, dtype=np.int64)
     target[rows] = slots[cols]
     lead = prey_pos[target] + 0.3 * prey_vel[target]
-    return direction_to_action(lead - game.pos[:n])
+    return unit(lead - game.pos[:n])
 
 
 def _success_rate(policy: str, episodes: int, n_agents: int = 3, seed: int = 0, **kwargs: Any) -> float:
@@ -153,9 +153,10 @@ def _success_rate(policy: str, episodes: int, n_agents: int = 3, seed: int = 0, 
         observations, _ = env.reset(seed=seed + episode)
         while env.agents:
             if policy == "chase":
-                pursuer_actions = chase(env)
+                pursuer_actions = env.from_force(chase(env))
             else:
-                pursuer_actions = rng.random((n_agents, 5), dtype=np.float32)
+                space = env.action_space(env.pursuer_names[0])
+                pursuer_actions = rng.uniform(space.low, space.high, (n_agents,) + space.shape).astype(np.float32)
             actions = dict(zip(env.pursuer_names, pursuer_actions))
             actions.update(env.default_opponent(env, observations))
             observations, _, terminations, _, _ = env.step(actions)

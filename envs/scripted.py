@@ -22,16 +22,19 @@ from sb3_hgat.mpe import MPEGraphEnv
 
 
 def scripted_actions(game: MPEGraphEnv) -> np.ndarray:
-    """The scripted team's actions ``(N, 5)`` for the game's controlled agents in its current state."""
+    """The scripted team's actions (in the game's action space) for its controlled agents in its
+    current state."""
     task = game.metadata["name"]
     n = game.n_agents
     if task == "navigation":
-        return steer_to_slots(game.pos[:n], game.vel[:n], game.pos[n : 2 * n])
-    if task in ("line", "polygon"):
-        return steer_to_slots(game.pos[:n], game.vel[:n], game.slots())
-    if task == "pursuit":
-        return chase(game)
-    raise ValueError(f"no scripted team for task {task!r}")
+        force = steer_to_slots(game.pos[:n], game.vel[:n], game.pos[n : 2 * n])
+    elif task in ("line", "polygon"):
+        force = steer_to_slots(game.pos[:n], game.vel[:n], game.slots())
+    elif task == "pursuit":
+        force = chase(game)
+    else:
+        raise ValueError(f"no scripted team for task {task!r}")
+    return game.from_force(force)
 
 
 def ceiling(task: str, n_agents: int | None = None, episodes: int = 100, seed: int = 10_000, **kwargs: Any) -> dict:

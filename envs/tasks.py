@@ -17,7 +17,8 @@ MAX_AGENTS = 20
 
 @dataclass(frozen=True)
 class Task:
-    """A task: its env class, the team sizes it takes, and the agents the policy controls."""
+    """A task: its env class, the team sizes it takes (the default is the paper's), and the agents
+    the policy controls."""
 
     name: str
     env_class: type[MPEGraphEnv]
@@ -30,7 +31,7 @@ TASKS: dict[str, Task] = {
     "navigation": Task("navigation", NavigationEnv, 2, 3),
     "line": Task("line", LineEnv, 2, 5),
     "polygon": Task("polygon", PolygonEnv, 3, 4),
-    "pursuit": Task("pursuit", PursuitEnv, 2, 3, controlled=lambda name: name.startswith("adversary")),
+    "pursuit": Task("pursuit", PursuitEnv, 2, 4, controlled=lambda name: name.startswith("adversary")),
 }
 
 

@@ -47,6 +47,16 @@ DEFAULTS: dict[str, Any] = {
         },
     },
 }
+# Each task's recipe on top of DEFAULTS, the one place `sb3-hgat train --task T` takes it from: a
+# budget that fits 90 minutes on a 2-core CPU and the action that learned better on that task
+# (benchmarks/results/tasks.md and ablations.md have the measurements). The team size is the
+# paper's, from envs.tasks.
+TASK_DEFAULTS: dict[str, dict[str, Any]] = {
+    "navigation": {},
+    "line": {"timesteps": 2_000_000, "env_kwargs": {"action": "force"}},
+    "polygon": {"timesteps": 1_200_000, "env_kwargs": {"action": "force"}},
+    "pursuit": {"timesteps": 1_500_000},
+}
 EVAL_SEED = 10_000  # evaluation games are seeded apart from training games
 
 
@@ -67,20 +77,34 @@ def deep_update(base: dict, update: dict) -> dict:
     return out
 
 
-def load_hyperparams(path: str | None) -> dict[str, Any]:
-    """DEFAULTS updated by a YAML file (a run's hyperparams.yaml or tune's best.yaml)."""
-    if path is None:
-        return copy.deepcopy(DEFAULTS)
-    file = Path(path)
-    if not file.is_file():
-        raise CLIError(f"hyper-parameter file {path} does not exist")
-    data = yaml.safe_load(file.read_text()) or {}
-    if not isinstance(data, dict):
-        raise CLIError(f"{path} must hold a mapping of settings, got {type(data).__name__}")
-    unknown = set(data) - set(DEFAULTS)
-    if unknown:
-        raise CLIError(f"{path} has unknown settings {sorted(unknown)}; known: {', '.join(DEFAULTS)}")
-    return deep_update(DEFAULTS, data)
+def task_defaults(task: str) -> dict[str, Any]:
+    """DEFAULTS with ``task``'s team size and its recipe from TASK_DEFAULTS."""
+    from envs.tasks import get_task
+
+    try:
+        n_agents = get_task(task).default_agents
+    except ValueError as error:
+        raise CLIError(str(error)) from error
+    return deep_update(DEFAULTS, {"task": task, "n_agents": n_agents, **TASK_DEFAULTS[task]})
+
+
+def load_hyperparams(path: str | None, task: str | None = None) -> dict[str, Any]:
+    """The task's defaults updated by a YAML file (a run's hyperparams.yaml or tune's best.yaml).
+
+    The task is ``task`` if given (the command line's), else the file's, else DEFAULTS'."""
+    data: dict[str, Any] = {}
+    if path is not None:
+        file = Path(path)
+        if not file.is_file():
+            raise CLIError(f"hyper-parameter file {path} does not exist")
+        data = yaml.safe_load(file.read_text()) or {}
+        if not isinstance(data, dict):
+            raise CLIError(f"{path} must hold a mapping of settings, got {type(data).__name__}")
+        unknown = set(data) - set(DEFAULTS)
+        if unknown:
+            raise CLIError(f"{path} has unknown settings {sorted(unknown)}; known: {', '.join(DEFAULTS)}")
+    task = task or data.get("task") or DEFAULTS["task"]
+    return deep_update(task_defaults(task), {**data, "task": task})
 
 
 def algorithm_kwargs(config: dict[str, Any]) -> dict[str, Any]:
@@ -224,8 +248,8 @@ def train_once(
 
 
 def cmd_train(args: argparse.Namespace) -> None:
-    config = load_hyperparams(args.hyperparams)
-    for key in ("task", "n_agents", "n_envs", "timesteps", "seed", "eval_episodes", "eval_freq"):
+    config = load_hyperparams(args.hyperparams, args.task)
+    for key in ("n_agents", "n_envs", "timesteps", "seed", "eval_episodes", "eval_freq"):
         value = getattr(args, key)
         if value is not None:
             config[key] = value
@@ -263,8 +287,7 @@ def carry_over(model: Any, env: Any, path: Path) -> Any:
 
 
 def cmd_curriculum(args: argparse.Namespace) -> None:
-    config = load_hyperparams(args.hyperparams)
-    config["task"] = args.task
+    config = load_hyperparams(args.hyperparams, args.task)
     if args.seed is not None:
         config["seed"] = args.seed
     if args.eval_freq is not None:
@@ -375,9 +398,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     train = sub.add_parser("train", help="train HGATSAC on a task", formatter_class=fmt)
     train.add_argument("--task", help=f"navigation, line, polygon or pursuit (default {d['task']})")
-    train.add_argument("--n-agents", type=int, help=f"team size (default {d['n_agents']})")
+    sizes = ", ".join(f"{task} {task_defaults(task)['n_agents']}" for task in TASK_DEFAULTS)
+    train.add_argument("--n-agents", type=int, help=f"team size (default: the task's, {sizes})")
     train.add_argument("--n-envs", type=int, help=f"games stepped together (default {d['n_envs']})")
-    train.add_argument("--timesteps", type=int, help=f"budget in agent-steps (default {d['timesteps']})")
+    train.add_argument(
+        "--timesteps", type=int, help=f"budget in agent-steps (default: the task's, {d['timesteps']} for navigation)"
+    )
     train.add_argument("--seed", type=int, help=f"seed (default {d['seed']})")
     train.add_argument("--eval-episodes", type=int, help=f"episodes per evaluation (default {d['eval_episodes']})")
     train.add_argument("--eval-freq", type=int, help=f"agent-steps between evaluations (default {d['eval_freq']})")

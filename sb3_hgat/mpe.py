@@ -28,6 +28,9 @@ def force_to_action(force: np.ndarray) -> np.ndarray:
     return action
 
 
+ACTIONS = ("mpe", "force")
+
+
 def default_groups(world: Any) -> dict[str, list[int]]:
     """Group an arbitrary MPE2 world by entity kind: agents, adversaries, landmarks."""
     groups: dict[str, list[int]] = {"agents": [], "adversaries": [], "landmarks": []}
@@ -51,6 +54,9 @@ class MPEGraphEnv(ParallelEnv):
         with ``continuous_actions=True``.
     :param groups: group name -> indices into ``world.entities``; defaults to :func:`default_groups`.
     :param max_cycles: episode length; defaults to the MPE2 env's.
+    :param action: ``"mpe"`` for MPE2's own continuous action (5 numbers in [0, 1]: no-op, -x, +x,
+        -y, +y) or ``"force"`` for the paper's (a force in [-1, 1]^2, X and Y acceleration, which
+        can hold an agent still with zeros); every agent of the env gets it.
     :param observation_kwargs: ``radius``, ``nearest_k``, ``max_entities`` for :class:`GraphObservation`.
     """
 
@@ -63,6 +69,7 @@ class MPEGraphEnv(ParallelEnv):
         groups: Mapping[str, Sequence[int]] | None = None,
         max_cycles: int | None = None,
         render_mode: str | None = None,
+        action: str = "mpe",
         **observation_kwargs: Any,
     ) -> None:
         raw = getattr(raw_env, "unwrapped", raw_env)
@@ -79,7 +86,10 @@ class MPEGraphEnv(ParallelEnv):
             )
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if action not in ACTIONS:
+            raise ValueError(f"action must be one of {ACTIONS}, got {action!r}")
         self.raw = raw
+        self.action = action
         self.world = raw.world
         self.metadata = {**self.metadata, "name": f"{raw.metadata.get('name', 'mpe')}_graph"}
         self.max_cycles = raw.max_cycles if max_cycles is None else max_cycles
@@ -93,7 +103,11 @@ class MPEGraphEnv(ParallelEnv):
             space = GraphBox(builder.layout)
             for i in builder.observers:
                 self.observation_spaces[self.possible_agents[i]] = space
-        self.action_spaces = {name: raw.action_space(name) for name in self.possible_agents}
+        if action == "force":
+            force = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+            self.action_spaces = dict.fromkeys(self.possible_agents, force)
+        else:
+            self.action_spaces = {name: raw.action_space(name) for name in self.possible_agents}
         self.steps = 0
         self.pos = self.vel = np.zeros((len(self.world.entities), 2))
 
@@ -110,6 +124,17 @@ class MPEGraphEnv(ParallelEnv):
 
     def action_space(self, agent: str) -> gym.Space:
         return self.action_spaces[agent]
+
+    def from_force(self, force: np.ndarray) -> np.ndarray:
+        """Actions in this env's action space ``(..., 5)`` or ``(..., 2)`` that push with
+        ``force (..., 2)`` (clipped to [-1, 1]): how scripted agents act under either action."""
+        force = np.clip(force, -1.0, 1.0).astype(np.float32)
+        return force if self.action == "force" else force_to_action(force)
+
+    def _to_mpe(self, action: np.ndarray) -> np.ndarray:
+        if self.action == "force":
+            return force_to_action(np.clip(action, -1.0, 1.0))
+        return np.clip(action, 0.0, 1.0)
 
     def _read_state(self) -> None:
         self.pos = np.array([e.state.p_pos for e in self.world.entities])
@@ -148,7 +173,7 @@ class MPEGraphEnv(ParallelEnv):
             raise RuntimeError("step() called on a finished episode; call reset() first")
         raw = self.raw
         for i, name in enumerate(self.possible_agents):
-            raw.current_actions[i] = np.clip(actions[name], 0.0, 1.0)
+            raw.current_actions[i] = self._to_mpe(actions[name])
         raw._execute_world_step()
         raw.steps += 1
         self.steps += 1

@@ -149,8 +149,9 @@ def test_curriculum_carries_the_weights_across_team_sizes(tmp_path, tiny_yaml):
 def test_help_states_each_default_once(capsys):
     with pytest.raises(SystemExit):
         main(["train", "--help"])
-    text = capsys.readouterr().out
-    assert "(default: None)" not in text and "(default 3)" in text and "(default: False)" not in text
+    text = " ".join(capsys.readouterr().out.split())
+    assert "(default: None)" not in text and "(default: False)" not in text
+    assert "(default: the task's, navigation 3, line 5, polygon 4, pursuit 4)" in text
 
 
 def test_user_errors_are_one_clear_line(trained, tmp_path, capsys):
@@ -167,3 +168,19 @@ def test_user_errors_are_one_clear_line(trained, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
         main(["train", "--bogus"])
     assert exit_info.value.code == 2
+
+
+def test_each_task_brings_its_own_recipe_and_the_yaml_and_command_line_override_it(tmp_path):
+    from sb3_hgat.cli import TASK_DEFAULTS, task_defaults
+
+    line = load_hyperparams(None, "line")
+    assert line["n_agents"] == 5 and line["env_kwargs"] == {"action": "force"}
+    assert line["timesteps"] == TASK_DEFAULTS["line"]["timesteps"]
+    assert load_hyperparams(None)["task"] == DEFAULTS["task"] == "navigation"
+    assert task_defaults("pursuit")["n_agents"] == 4
+    path = tmp_path / "line.yaml"
+    path.write_text(yaml.safe_dump({"task": "line", "env_kwargs": {"action": "mpe"}, "n_agents": 6}))
+    from_file = load_hyperparams(str(path))
+    assert from_file["task"] == "line" and from_file["env_kwargs"] == {"action": "mpe"} and from_file["n_agents"] == 6
+    assert from_file["timesteps"] == line["timesteps"]  # the task's budget where the file is silent
+    assert load_hyperparams(str(path), "polygon")["task"] == "polygon"  # the command line wins

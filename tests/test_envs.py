@@ -1,5 +1,6 @@
 """The task envs and the graph observation builder."""
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from mpe2 import simple_spread_v3
@@ -154,7 +155,7 @@ def test_scripted_chase_beats_random_pursuers():
         for episode in range(30):
             obs, _ = env.reset(seed=episode)
             while env.agents:
-                pursuers = chase(env) if policy == "chase" else rng.random((3, 5), dtype=np.float32)
+                pursuers = env.from_force(chase(env)) if policy == "chase" else rng.random((3, 5), dtype=np.float32)
                 actions = dict(zip(env.pursuer_names, pursuers)) | env.default_opponent(env, obs)
                 obs, _, terminated, _, _ = env.step(actions)
                 wins[policy] += terminated["adversary_0"]
@@ -178,6 +179,7 @@ def test_generic_mpe2_env_gets_default_groups():
         (lambda: make_env("line", 50), "n_agents=50 is out of range"),
         (lambda: MPEGraphEnv(simple_spread_v3.parallel_env(N=3)), "discrete actions.*continuous_actions=True"),
         (lambda: MPEGraphEnv(object()), "is not an MPE2 env"),
+        (lambda: make_env("line", 5, action="acceleration"), "action must be one of .*'force'.*got 'acceleration'"),
     ],
 )
 def test_bad_input_raises_with_a_clear_message(call, message):
@@ -185,11 +187,24 @@ def test_bad_input_raises_with_a_clear_message(call, message):
         call()
 
 
+def test_the_force_action_moves_agents_as_the_same_force_through_mpe2s_action():
+    rng = np.random.default_rng(0)
+    mpe, force = make_env("line", 5), make_env("line", 5, action="force")
+    assert force.action_space("agent_0") == gym.spaces.Box(-1, 1, (2,), np.float32)
+    mpe.reset(seed=3), force.reset(seed=3)
+    for _ in range(10):
+        push = rng.uniform(-1.2, 1.2, (5, 2))  # beyond the box: both clip to [-1, 1]
+        mpe.step(dict(zip(mpe.possible_agents, mpe.from_force(push))))
+        force.step(dict(zip(force.possible_agents, push)))
+    np.testing.assert_array_equal(mpe.pos, force.pos)
+
+
+@pytest.mark.parametrize("action", ["mpe", "force"])
 @pytest.mark.parametrize("task, n_agents", [("line", 5), ("polygon", 4), ("navigation", 3)])
-def test_the_scripted_team_that_knows_every_position_solves_the_formations(task, n_agents):
+def test_the_scripted_team_that_knows_every_position_solves_the_formations(task, n_agents, action):
     from envs.scripted import ceiling
 
-    result = ceiling(task, n_agents, episodes=100)
+    result = ceiling(task, n_agents, episodes=100, action=action)
     # this validates the success rules and the ceiling code: the tasks are solvable within 25 steps
     assert result["success_rate"] >= 0.95, result
     assert 5 < result["mel"] < 25

@@ -25,10 +25,11 @@ from tune.worker import pruners, run_worker, samplers
 def base_config(args: argparse.Namespace) -> dict[str, Any]:
     from envs.tasks import get_task
 
-    config = load_hyperparams(args.hyperparams)
     get_task(args.task)  # a clear error for an unknown task, before any study is touched
-    config.update(task=args.task, timesteps=args.timesteps, seed=args.seed, eval_episodes=args.eval_episodes)
-    config["n_agents"] = args.n_agents or get_task(args.task).default_agents
+    config = load_hyperparams(args.hyperparams, args.task)
+    config.update(timesteps=args.timesteps, seed=args.seed, eval_episodes=args.eval_episodes)
+    if args.n_agents is not None:
+        config["n_agents"] = args.n_agents
     if args.n_envs is not None:
         config["n_envs"] = args.n_envs
     return config
