@@ -207,6 +207,7 @@ class HGATSAC(SAC):
             raise ValueError(f"HGATSAC needs a MultiAgentReplayBuffer, got {self.replay_buffer_class.__name__}")
         self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_agents": self.n_agents}
         super()._setup_model()
+        self.actor.n_agents = self.n_agents  # how the communicating actor splits its rows into teams
 
     def train(self, gradient_steps: int, batch_size: int = 1024) -> None:
         self.policy.set_training_mode(True)
@@ -239,7 +240,7 @@ class HGATSAC(SAC):
                     next_actor_features = self.actor_embed(next_obs)
 
             # a_i ~ pi(. | o_i) for every agent, from its own observation only
-            actions_pi, log_prob = self.actor.action_log_prob_from_features(actor_features)
+            actions_pi, log_prob = self.actor.action_log_prob_from_features(actor_features, obs)
             log_prob = log_prob.view(n_teams, n_agents, 1)
 
             if self.ent_coef_optimizer is not None and self.log_ent_coef is not None:
@@ -255,7 +256,7 @@ class HGATSAC(SAC):
 
             with torch.no_grad():
                 # y_i = r_i + gamma (1 - d) (min_k Qbar_k,i(o', a') - alpha log pi(a'_i | o'_i))
-                next_actions, next_log_prob = self.actor.action_log_prob_from_features(next_actor_features)
+                next_actions, next_log_prob = self.actor.action_log_prob_from_features(next_actor_features, next_obs)
                 next_q = torch.stack(self.critic_target.q_values(next_embeddings, next_actions)).min(dim=0).values
                 next_q = next_q - ent_coef * next_log_prob.view(n_teams, n_agents, 1)
                 target_q = batch.rewards + (1 - batch.dones) * self.gamma * next_q

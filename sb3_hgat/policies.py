@@ -14,6 +14,11 @@ returns per-agent Q values ``(B, N, 1)``:
 
 The twin Q heads share one embedding of the observations, computed once per call, and run as
 one batched computation (stacked weights).
+
+With ``communication_hops=K > 0`` the actor is the paper's communicating one (its section 5, after
+Agarwal et al.): the HGAT embeddings h_i of a team's agents exchange K rounds of messages before
+the action heads read each agent's own h_i (:class:`TeamCommunication`). The actor then reads
+whole teams, in the VecEnv's slot order; a lone agent's observation gets no messages.
 """
 
 from __future__ import annotations
@@ -76,14 +81,20 @@ class TeamAttention(nn.Module):
         self.query = StackedLinear(n_critics, dim, dim)
         self.key_value = StackedLinear(n_critics, dim, 2 * dim)
 
-    def forward(self, codes: torch.Tensor) -> torch.Tensor:
-        """codes (K, B, N, C), one set per critic -> gathered teammate information (K, B, N, C)."""
+    def forward(self, codes: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+        """codes (K, B, N, C), one set per critic -> gathered teammate information (K, B, N, C).
+
+        ``mask (B, N_i, N_j)``, if given, says which teammates j each agent i hears (never
+        itself); an agent that hears nobody gathers zeros."""
         k, batch, n, _ = codes.shape
         flat = codes.reshape(k, batch * n, -1)
         query = self.query(flat).view(k, batch, n, self.n_heads, -1)  # (K, B, N, H, d)
         keys, values = self.key_value(flat).view(k, batch, n, 2, self.n_heads, -1).unbind(3)
         teammates = ~torch.eye(n, dtype=torch.bool, device=codes.device)  # (N_i, N_j): j != i
-        if n >= self.fused_min_agents:
+        if mask is not None:
+            # the fused kernel gives NaN where a row hears nobody; the elementwise form gives zeros
+            teammates = teammates & mask
+        elif n >= self.fused_min_agents:
             heads_first = [t.flatten(0, 1).transpose(1, 2) for t in (query, keys, values)]  # (K B, H, N, d)
             out = nn.functional.scaled_dot_product_attention(*heads_first, attn_mask=teammates)
             return out.transpose(1, 2).reshape(codes.shape)
@@ -91,11 +102,86 @@ class TeamAttention(nn.Module):
         return masked_attention(query, keys.unsqueeze(2), values.unsqueeze(2), teammates.to(codes.dtype))[0]
 
 
+class TeamCommunication(nn.Module):
+    """``hops`` rounds of messages among a team's agents (the paper's communication module, from
+    Agarwal et al.): agent i attends over its teammates' current embeddings h_j, j != i, and
+    updates h_i = ReLU(W [h_i, m_i]). One attention and one update layer serve every round, as in
+    Agarwal et al.'s message passing, so the module is the same at any team size.
+
+    :param radius: agents hear only teammates within this distance (positions from the first two
+        self features); None: every teammate.
+    """
+
+    def __init__(self, dim: int, n_heads: int, hops: int, radius: float | None = None) -> None:
+        super().__init__()
+        if hops < 1:
+            raise ValueError(f"hops must be >= 1, got {hops}")
+        if radius is not None and radius <= 0:
+            raise ValueError(f"communication_radius must be positive, got {radius}")
+        self.hops = hops
+        self.radius = radius
+        self.attention = TeamAttention(dim, n_heads)
+        self.update = nn.Sequential(nn.Linear(2 * dim, dim), nn.ReLU())
+
+    def forward(self, h: torch.Tensor, positions: torch.Tensor | None = None) -> torch.Tensor:
+        """Team embeddings h (B, N, E) [and positions (B, N, 2)] -> embeddings after the rounds."""
+        mask = None
+        if self.radius is not None:
+            if positions is None:
+                raise ValueError("a communication radius needs the agents' positions")
+            mask = torch.cdist(positions, positions) <= self.radius  # (B, N_i, N_j)
+        for _ in range(self.hops):
+            messages = self.attention(h.unsqueeze(0), mask).squeeze(0)
+            h = self.update(torch.cat([h, messages], dim=-1))
+        return h
+
+
 class HGATActor(Actor):
-    """SB3's actor whose heads also run on embeddings computed elsewhere (the shared encoder's)."""
+    """SB3's actor whose heads also run on embeddings computed elsewhere (the shared encoder's),
+    and, with ``communication_hops > 0``, on embeddings after messages among teammates.
+
+    Observations reach it as rows, whole teams of ``n_agents`` one after the other (the VecEnv's
+    slot order and the replay buffer's), or one agent alone (no messages)."""
+
+    def __init__(
+        self,
+        *args: Any,
+        communication_hops: int = 0,
+        communication_heads: int = 4,
+        communication_radius: float | None = None,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(*args, **kwargs)
+        if communication_hops < 0:
+            raise ValueError(f"communication_hops must be >= 0, got {communication_hops}")
+        self.communication = (
+            TeamCommunication(self.features_dim, communication_heads, communication_hops, communication_radius)
+            if communication_hops
+            else None
+        )
+        self.n_agents = 1  # the team size: HGATSAC sets it from its env
 
     def get_action_dist_params(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, dict[str, torch.Tensor]]:
-        return self.dist_params(self.extract_features(obs, self.features_extractor))
+        features = self.extract_features(obs, self.features_extractor)
+        if self.communication is None:
+            return self.dist_params(features)
+        rows = features.shape[0]
+        n = self.n_agents if rows % self.n_agents == 0 else 1 if rows == 1 else 0
+        if not n:
+            raise ValueError(
+                f"the communicating actor reads whole teams of {self.n_agents} agents, one after the "
+                f"other, or a single agent; got {rows} observations"
+            )
+        teams = (rows // n, n)
+        h = self.communicate(features.view(*teams, -1), obs.view(*teams, -1))
+        return self.dist_params(h.flatten(0, 1))
+
+    def communicate(self, features: torch.Tensor, observations: torch.Tensor) -> torch.Tensor:
+        """Team embeddings (B, N, E) of team observations (B, N, D) -> after the message rounds
+        (unchanged without communication)."""
+        if self.communication is None:
+            return features
+        return self.communication(features, observations[..., :2])
 
     def dist_params(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, dict[str, torch.Tensor]]:
         """Embeddings -> mean, log std and extra arguments of the action distribution (SB3's maths)."""
@@ -105,8 +191,12 @@ class HGATActor(Actor):
             return mean_actions, self.log_std, {"latent_sde": latent_pi}
         return mean_actions, torch.clamp(self.log_std(latent_pi), LOG_STD_MIN, LOG_STD_MAX), {}
 
-    def action_log_prob_from_features(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Embeddings (*, E) -> a ~ pi(. | embedding) (*, A) and its log-probability (*)."""
+    def action_log_prob_from_features(
+        self, features: torch.Tensor, observations: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Team embeddings (B, N, E) of team observations (B, N, D) -> a ~ pi(. | embedding, messages)
+        (B, N, A) and its log-probability (B, N)."""
+        features = self.communicate(features, observations)
         lead = features.shape[:-1]
         # SB3's distributions sum log-probabilities over dim 1, so they get (rows, E)
         mean_actions, log_std, kwargs = self.dist_params(features.reshape(-1, features.shape[-1]))
@@ -191,6 +281,9 @@ class HGATPolicy(SACPolicy):
 
     :param critic: ``"central"`` (MAAC-style attention over teammates, the paper's) or ``"local"``.
     :param critic_heads: attention heads of the central critic.
+    :param communication_hops: rounds of messages among teammates in the actor (paper: 3; 0: none).
+    :param communication_heads: attention heads of the messages.
+    :param communication_radius: agents hear teammates within this distance only (None: all).
     """
 
     actor: HGATActor
@@ -205,12 +298,20 @@ class HGATPolicy(SACPolicy):
         share_features_extractor: bool = True,
         critic: str = "central",
         critic_heads: int = 4,
+        communication_hops: int = 0,
+        communication_heads: int = 4,
+        communication_radius: float | None = None,
         **kwargs: Any,
     ) -> None:
         if critic not in CRITICS:
             raise ValueError(f"critic must be one of {CRITICS}, got {critic!r}")
         self.critic_type = critic
         self.critic_heads = critic_heads
+        self.communication = {
+            "communication_hops": communication_hops,
+            "communication_heads": communication_heads,
+            "communication_radius": communication_radius,
+        }
         if (
             kwargs.get("optimizer_kwargs") is None
             and kwargs.get("optimizer_class", torch.optim.Adam) is torch.optim.Adam
@@ -267,7 +368,7 @@ class HGATPolicy(SACPolicy):
 
     def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> HGATActor:
         actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
-        return HGATActor(**actor_kwargs).to(self.device)
+        return HGATActor(**actor_kwargs, **self.communication).to(self.device)
 
     def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> TeamCritic:
         critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
@@ -279,5 +380,6 @@ class HGATPolicy(SACPolicy):
             share_features_extractor=self.share_features_extractor,
             critic=self.critic_type,
             critic_heads=self.critic_heads,
+            **self.communication,
         )
         return data
