@@ -1,21 +1,25 @@
-"""The main job over seeds: ``sb3-hgat train --seed S`` (defaults otherwise), one run at a time.
+"""A task's default recipe over seeds: ``sb3-hgat train --task T --seed S``, each run the whole command.
 
-    python -m benchmarks.main_job [--seeds 0 1 2] [--hyperparams FILE] [--name main_job_navigation3]
-    python -m benchmarks.main_job --aggregate-only      # rebuild the summary from finished runs
+    python -m benchmarks.main_job [--task navigation] [--seeds 0 1 2] [--workers 1]
+                                  [--hyperparams FILE] [--name main_job_navigation3]
+    python -m benchmarks.main_job --name NAME --aggregate-only  # rebuild the summary from the runs
 
-Each run is the whole command, timed by the wall-clock, and writes its folder under
-``runs/<name>/seed<S>/`` (a finished seed is not run again). The summary, with every seed's
-``evaluation.json`` and the mean ± std of S%, MEL and minutes, goes to
-``benchmarks/results/<name>.json``.
+Each run writes its folder under ``runs/<name>/seed<S>/`` with its wall-clock; a finished seed is
+not run again, so a killed grid resumes, and runs of one name may be started by several commands
+(two at a time on two cores, one torch thread each). The summary, over every finished seed of
+that name, with each seed's ``evaluation.json`` and the mean ± std of S%, MEL, return and
+minutes, goes to ``benchmarks/results/<name>.json``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -23,18 +27,27 @@ import numpy as np
 RESULTS = Path(__file__).parent / "results"
 
 
-def run_seed(seed: int, out: Path, hyperparams: str | None) -> None:
-    command = [sys.executable, "-m", "sb3_hgat", "train", "--seed", str(seed), "--out", str(out), "--no-progress-bar"]
-    if hyperparams:
-        command += ["--hyperparams", hyperparams]
+def train_command(task: str | None, seed: int, hyperparams: str | None) -> list[str]:
+    command = ["sb3-hgat", "train"] + (["--task", task] if task else []) + ["--seed", str(seed)]
+    return command + (["--hyperparams", hyperparams] if hyperparams else [])
+
+
+def run_seed(task: str | None, seed: int, out: Path, hyperparams: str | None) -> None:
+    command = [sys.executable, "-m", "sb3_hgat", *train_command(task, seed, hyperparams)[2:]]
+    command += ["--out", str(out), "--no-progress-bar"]
     start = time.perf_counter()
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)
     (out / "wall_clock.json").write_text(json.dumps({"command_seconds": round(time.perf_counter() - start, 1)}))
 
 
-def summarise(name: str, runs: Path, seeds: list[int], hyperparams: str | None) -> dict:
+def finished_seeds(runs: Path) -> list[int]:
+    return sorted(int(p.parent.name.removeprefix("seed")) for p in runs.glob("seed*/wall_clock.json"))
+
+
+def summarise(runs: Path, task: str | None, hyperparams: str | None) -> dict:
     per_seed = []
-    for seed in seeds:
+    for seed in finished_seeds(runs):
         folder = runs / f"seed{seed}"
         evaluation = json.loads((folder / "evaluation.json").read_text())
         wall = json.loads((folder / "wall_clock.json").read_text())["command_seconds"]
@@ -44,10 +57,12 @@ def summarise(name: str, runs: Path, seeds: list[int], hyperparams: str | None) 
         values = scale * np.array([run[key] for run in per_seed], dtype=float)
         return f"{values.mean():.2f} ± {values.std():.2f}"
 
-    command = "sb3-hgat train --seed S" + (f" --hyperparams {hyperparams}" if hyperparams else "")
     return {
-        "command": command,
-        "seeds": seeds,
+        "command": " ".join(train_command(task, 0, hyperparams)).replace("--seed 0", "--seed S"),
+        "task": per_seed[0]["task"],
+        "n_agents": per_seed[0]["n_agents"],
+        "timesteps": per_seed[0]["timesteps"],
+        "seeds": [run["seed"] for run in per_seed],
         "success_rate_percent": stat("success_rate", 100),
         "mel": stat("mel"),
         "mean_return": stat("mean_return"),
@@ -58,19 +73,26 @@ def summarise(name: str, runs: Path, seeds: list[int], hyperparams: str | None) 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--task", help="task (default: sb3-hgat train's, navigation)")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--workers", type=int, default=1, help="runs at a time (timings need 1)")
     parser.add_argument("--hyperparams", help="YAML file of settings, as for sb3-hgat train")
-    parser.add_argument("--name", default="main_job_navigation3", help="name of the summary and the runs folder")
+    parser.add_argument("--name", help="name of the summary and the runs folder (default main_job_TASKN)")
     parser.add_argument("--aggregate-only", action="store_true", help="only rebuild the summary")
     args = parser.parse_args()
+    if args.name is None:
+        from sb3_hgat.cli import task_defaults
+
+        config = task_defaults(args.task or "navigation")
+        args.name = f"main_job_{config['task']}{config['n_agents']}"
     runs = Path("runs") / args.name
     if not args.aggregate_only:
-        for seed in args.seeds:
-            out = runs / f"seed{seed}"
-            if not (out / "wall_clock.json").is_file():
-                print(f"seed {seed} ...", flush=True)
-                run_seed(seed, out, args.hyperparams)
-    summary = summarise(args.name, runs, args.seeds, args.hyperparams)
+        todo = [seed for seed in args.seeds if not (runs / f"seed{seed}" / "wall_clock.json").is_file()]
+        with ThreadPoolExecutor(max(1, args.workers)) as pool:
+            list(pool.map(lambda seed: run_seed(args.task, seed, runs / f"seed{seed}", args.hyperparams), todo))
+    if not finished_seeds(runs):
+        raise SystemExit(f"no finished run under {runs}/")
+    summary = summarise(runs, args.task, args.hyperparams)
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / f"{args.name}.json").write_text(json.dumps(summary, indent=2))
     print({key: value for key, value in summary.items() if key != "runs"})
