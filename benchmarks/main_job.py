@@ -23,6 +23,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 RESULTS = Path(__file__).parent / "results"
 
@@ -51,7 +52,8 @@ def summarise(runs: Path, task: str | None, hyperparams: str | None) -> dict:
         folder = runs / f"seed{seed}"
         evaluation = json.loads((folder / "evaluation.json").read_text())
         wall = json.loads((folder / "wall_clock.json").read_text())["command_seconds"]
-        per_seed.append({"seed": seed, "command_minutes": round(wall / 60, 2), **evaluation})
+        env_kwargs = yaml.safe_load((folder / "hyperparams.yaml").read_text())["env_kwargs"]
+        per_seed.append({"seed": seed, "command_minutes": round(wall / 60, 2), "env_kwargs": env_kwargs, **evaluation})
 
     def stat(key: str, scale: float = 1.0) -> str:
         values = scale * np.array([run[key] for run in per_seed], dtype=float)

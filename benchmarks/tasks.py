@@ -1,0 +1,130 @@
+"""Every task's learned result beside its ceiling and the paper's figure: ``tasks.md`` and a PNG.
+
+    python -m benchmarks.main_job --task line --seeds 0 1 2     # the runs (one summary per task)
+    python -m benchmarks.tasks                                  # the table from the summaries
+
+Reads ``benchmarks/results/main_job_<task><N>.json`` for each task at the paper's size; the
+ceiling is the scripted team of :mod:`envs.scripted` on 100 held-out games (the chase heuristic
+in pursuit), under the run's own env settings.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+RESULTS = Path(__file__).parent / "results"
+
+# MAHGAC's S% and MEL in the paper (Table 1; navigation N = 7 from Table 2, which gives no MEL)
+PAPER = {
+    ("navigation", 3): (86.38, 3.72),
+    ("navigation", 7): (86.27, None),
+    ("line", 5): (91.33, 7.11),
+    ("polygon", 4): (92.87, 5.29),
+    ("pursuit", 4): (86.65, 5.78),
+    ("pursuit", 3): (None, None),
+}
+# the bar each task is held to, in S%: a fixed one, or against the ceiling (pursuit: the chase
+# heuristic's S%; navigation at 7 agents: 70 % of the scripted team's)
+TARGETS = {("navigation", 3): 90, ("line", 5): 85, ("polygon", 4): 95}
+
+
+def target(task: str, n_agents: int, ceiling_s: float) -> float | None:
+    if task == "pursuit":
+        return ceiling_s
+    if (task, n_agents) == ("navigation", 7):
+        return 0.7 * ceiling_s
+    return TARGETS.get((task, n_agents))
+
+
+def mean_std(values: list[float], scale: float = 1.0) -> str:
+    array = scale * np.array(values, dtype=float)
+    array = array[np.isfinite(array)]
+    return f"{array.mean():.1f} ± {array.std():.1f}" if array.size else "n/a"
+
+
+def row(summary: dict, ceiling: dict) -> tuple[str, bool | None]:
+    runs = summary["runs"]
+    key = (summary["task"], summary["n_agents"])
+    s_values = [100 * r["success_rate"] for r in runs]
+    ceiling_s = 100 * ceiling["success_rate"]
+    bar = target(*key, ceiling_s)
+    met = None if bar is None else bool(np.mean(s_values) >= bar)
+    paper_s, paper_mel = PAPER.get(key, (None, None))
+    per_seed = " / ".join(f"{s:.0f}" for s in s_values)
+    minutes = mean_std([r["command_minutes"] for r in runs])
+    cells = [
+        summary["task"],
+        str(summary["n_agents"]),
+        per_seed,
+        f"**{mean_std(s_values)}**",
+        mean_std([r["mel"] for r in runs]),
+        mean_std([r["mean_return"] for r in runs]),
+        f"{ceiling_s:.0f} (MEL {ceiling['mel']:.1f})",
+        "–" if paper_s is None else f"{paper_s:.1f}" + ("" if paper_mel is None else f" (MEL {paper_mel:.2f})"),
+        "–" if bar is None else f"≥ {bar:.1f}: {'yes' if met else 'no'}",
+        f"{summary['timesteps'] / 1e6:.2f}M",
+        minutes,
+    ]
+    return "| " + " | ".join(cells) + " |", met
+
+
+def plot(summaries: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, len(summaries), figsize=(3.2 * len(summaries), 5.5), squeeze=False)
+    for column, summary in enumerate(summaries):
+        for run in summary["runs"]:
+            steps = [h["timesteps"] / 1e6 for h in run["history"]]
+            axes[0, column].plot(steps, [100 * h["success_rate"] for h in run["history"]], label=f"seed {run['seed']}")
+            axes[1, column].plot(steps, [h["mean_return"] for h in run["history"]])
+        axes[0, column].set_title(f"{summary['task']} N = {summary['n_agents']}")
+        axes[0, column].set_ylim(-2, 102)
+        axes[1, column].set_xlabel("agent-steps (M)")
+    axes[0, 0].set_ylabel("S% (100 held-out games)")
+    axes[1, 0].set_ylabel("mean return")
+    axes[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--names", nargs="+", help="summaries to tabulate (default: every main_job_*.json)")
+    args = parser.parse_args()
+    from envs.scripted import ceiling
+
+    names = args.names or sorted(p.stem for p in RESULTS.glob("main_job_*.json"))
+    summaries = [json.loads((RESULTS / f"{name}.json").read_text()) for name in names]
+    lines = [
+        "# Every task, learned by `sb3-hgat train --task T` (its defaults), against its ceiling",
+        "",
+        "Each seed: the whole command on this 2-core machine (one torch thread; two runs side by side",
+        "where the minutes say so), then 100 evaluation episodes on held-out games (seeds 10000+,",
+        "deterministic actions), the paper's 25-step episodes and success rules. Ceiling: the scripted",
+        "team that knows every position (`python -m envs.scripted`; pursuit: the chase heuristic), 100",
+        "games seeded 10000+. Paper: MAHGAC in Li et al.'s Tables 1-2.",
+        "",
+        "| task | N | S% per seed | S% mean ± std | MEL | return | ceiling S% | paper S% | target met? "
+        "| budget (agent-steps) | minutes per run |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for summary in summaries:
+        env_kwargs = summary["runs"][0].get("env_kwargs", {})
+        top = ceiling(summary["task"], summary["n_agents"], episodes=100, **env_kwargs)
+        line, _ = row(summary, top)
+        lines.append(line)
+    lines += ["", "Commands: " + "; ".join(f"`{s['command']}`" for s in summaries), ""]
+    (RESULTS / "tasks.md").write_text("\n".join(lines))
+    plot(summaries, RESULTS / "tasks.png")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
