@@ -53,6 +53,24 @@ class GraphAttentionExtractor(HGATExtractor):
     hierarchical = False
 
 
+class DGNExtractor(BaseFeaturesExtractor):
+    """DGN's encoder (Jiang et al., ICLR 2020) over the observation's entities: one level of graph
+    attention over all entities (no groups), ``hops`` stacked convolution layers, and the encoding
+    with every layer's output concatenated for the heads ((hops + 1) * embed_dim features).
+
+    :param hops: convolution layers (DGN: 2).
+    """
+
+    def __init__(self, observation_space: gym.Space, embed_dim: int = 128, n_heads: int = 4, hops: int = 2) -> None:
+        layout = require_layout(observation_space)
+        hgat = HGAT(layout, embed_dim, n_heads, hops, hierarchical=False, readout="concat")
+        super().__init__(observation_space, hgat.out_dim)
+        self.hgat = hgat
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        return self.hgat(observations)
+
+
 class FlatExtractor(BaseFeaturesExtractor):
     """A plain MLP on the flat observation, the same size as the HGAT embedding (baseline)."""
 

@@ -40,17 +40,24 @@ def masked_softmax(logits: torch.Tensor, mask: torch.Tensor, dim: int) -> torch.
 
 
 def masked_attention(
-    query: torch.Tensor, keys: torch.Tensor, values: torch.Tensor, mask: torch.Tensor
+    query: torch.Tensor,
+    keys: torch.Tensor,
+    values: torch.Tensor,
+    mask: torch.Tensor,
+    gate: torch.Tensor | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor]:
     """Multi-head scaled dot-product attention of each query over its own set of entities.
 
     query (*, H, d), keys and values (*, K, H, d), mask (*, K) (broadcastable) ->
-    output (*, H * d) with heads concatenated, and weights (*, K, H).
+    output (*, H * d) with heads concatenated, and weights (*, K, H). ``gate (*, K)``, if given,
+    scales the weights after the softmax (G2ANet's hard attention).
     The products are elementwise, not einsum/bmm: on CPU a bmm over (batch * heads) tiny
     matrices is several times slower.
     """
     scores = (query.unsqueeze(-3) * keys).sum(-1) * query.shape[-1] ** -0.5  # (*, K, H)
     weights = masked_softmax(scores, mask.unsqueeze(-1), dim=-2)
+    if gate is not None:
+        weights = weights * gate.unsqueeze(-1)
     return (weights.unsqueeze(-1) * values).sum(-3).flatten(-2), weights
 
 
@@ -68,6 +75,8 @@ class HGAT(nn.Module):
     :param hops: rounds of message passing in the observer's ego graph (paper: K = 3).
     :param hierarchical: False gives the single-level ablation (DGN-style): one attention over
         all entities of all groups, no inter-group attention.
+    :param readout: ``"last"``: the final s_i (E); ``"concat"``: s_i before and after every hop
+        concatenated ((hops + 1) E), DGN's read-out of its stacked convolutions.
     """
 
     fold_min_entities = 8  # groups this large attend in the folded order (see inter_agent_attention)
@@ -79,10 +88,13 @@ class HGAT(nn.Module):
         n_heads: int = 4,
         hops: int = 3,
         hierarchical: bool = True,
+        readout: str = "last",
     ) -> None:
         super().__init__()
         if hops < 1:
             raise ValueError(f"hops must be >= 1, got {hops}")
+        if readout not in ("last", "concat"):
+            raise ValueError(f"readout must be 'last' or 'concat', got {readout!r}")
         if embed_dim % n_heads:
             raise ValueError(f"embed_dim ({embed_dim}) must be divisible by n_heads ({n_heads})")
         self.layout = layout
@@ -90,6 +102,8 @@ class HGAT(nn.Module):
         self.n_heads = n_heads
         self.hops = hops
         self.hierarchical = hierarchical
+        self.readout = readout
+        self.out_dim = embed_dim * (hops + 1 if readout == "concat" else 1)
         self.attention_groups = layout.group_names if hierarchical else ("all",)
         n_attention = len(self.attention_groups)
         self.self_encoder = mlp([layout.self_dim, embed_dim, embed_dim])
@@ -162,6 +176,7 @@ class HGAT(nn.Module):
         attend = self.inter_agent_attention(entities, mask)
         batch, n_groups = mask.shape[:2]
         visible = mask.amax(dim=-1)  # (B, G): groups with at least one visible entity
+        states = [observer]
         for hop in range(self.hops):
             query = self.query(observer).view(batch, n_groups, self.n_heads, -1)  # (B, G, H, d)
             h_groups, alpha = attend(query)  # (B, G, E), (B, G, K, H)
@@ -171,7 +186,8 @@ class HGAT(nn.Module):
             else:
                 h_i = h_groups.squeeze(1)
             observer = observer + self.update[hop](h_i)
+            states.append(observer)
         alpha = alpha.detach().transpose(2, 3)  # (B, G, H, K)
         self.alpha = {name: alpha[:, g, :, :k] for g, (name, k) in enumerate(zip(self.attention_groups, sizes))}
         self.beta = beta.detach() if self.hierarchical else None
-        return observer
+        return torch.cat(states, dim=-1) if self.readout == "concat" else observer

@@ -11,77 +11,24 @@ and the actor loss with every agent's action drawn from the current policy.
 
 from __future__ import annotations
 
-import io
-import pathlib
 from typing import Any, ClassVar
 
 import numpy as np
 import torch
-from gymnasium import spaces
-from pettingzoo import AECEnv, ParallelEnv
+from pettingzoo import ParallelEnv
 from stable_baselines3 import SAC
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from stable_baselines3.common.utils import polyak_update
-from stable_baselines3.common.vec_env import VecEnv, VecMonitor, is_vecenv_wrapped
 
 from sb3_hgat.buffers import MultiAgentReplayBuffer
-from sb3_hgat.layout import layout_of
-from sb3_hgat.mpe import MPEGraphEnv
 from sb3_hgat.policies import HGATPolicy
-from sb3_hgat.vec_env import MultiAgentVecEnv
+from sb3_hgat.team import TeamAlgorithm, as_team_vec_env
 
 
-def as_team_vec_env(env: Any) -> VecEnv:
-    """A PettingZoo parallel env (MPE2 or one with GraphBox spaces) -> a monitored team VecEnv;
-    a team VecEnv passes through (monitored if it is not yet). Anything else: a clear error."""
-    if isinstance(env, AECEnv):
-        raise TypeError(
-            f"{type(env).__name__} is a PettingZoo AEC env; HGATSAC needs a parallel one "
-            "(the env's parallel_env(), or pettingzoo.utils.conversions.aec_to_parallel)"
-        )
-    if isinstance(env, ParallelEnv):
-        game = env
-        first = env.possible_agents[0]
-        if layout_of(env.observation_space(first)) is None:
-            game = MPEGraphEnv(env)
-        env = MultiAgentVecEnv(lambda: game, n_envs=1)
-    if not isinstance(env, VecEnv):
-        raise TypeError(
-            f"HGATSAC needs a team VecEnv (envs.make_vec_env(...), sb3_hgat.MultiAgentVecEnv) or a "
-            f"PettingZoo parallel MPE2 env, got {type(env).__name__}"
-        )
-    check_team_env(env)
-    if not is_vecenv_wrapped(env, VecMonitor):
-        env = VecMonitor(env)
-    return env
-
-
-def check_team_env(env: VecEnv) -> int:
-    """Validate what HGATSAC needs of an env; return its number of agents per game."""
-    n_agents = getattr(env, "n_agents", None)
-    if n_agents is None:
-        raise ValueError(
-            f"{type(env).__name__} has no n_agents: HGATSAC trains teams, so the env must be a "
-            "sb3_hgat.MultiAgentVecEnv (envs.make_vec_env builds one), possibly under VecMonitor/VecNormalize"
-        )
-    if not isinstance(env.action_space, spaces.Box):
-        raise ValueError(
-            f"HGATSAC needs continuous (Box) actions, the env has {env.action_space}: build MPE2 envs "
-            "with continuous_actions=True"
-        )
-    if layout_of(env.observation_space) is None:
-        raise ValueError(
-            f"the observation space {env.observation_space} carries no EntityLayout: HGATSAC needs graph "
-            "observations; build the env with envs.make_vec_env(...) or wrap an MPE2 env in sb3_hgat.mpe.MPEGraphEnv"
-        )
-    return int(n_agents)
-
-
-class HGATSAC(SAC):
+class HGATSAC(TeamAlgorithm, SAC):
     """Multi-agent hierarchical graph attention soft actor-critic (MAHGAC, Li et al., Entropy 2025).
 
     SB3's SAC, with one policy shared by every agent of a team: an HGAT actor that reads only its
@@ -120,6 +67,8 @@ class HGATSAC(SAC):
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": HGATPolicy}
+    # the policy settings a variant (sb3_hgat.baselines) changes; the user's policy_kwargs override them
+    default_policy_kwargs: ClassVar[dict[str, Any]] = {}
     policy: HGATPolicy
     replay_buffer: MultiAgentReplayBuffer
 
@@ -165,6 +114,7 @@ class HGATSAC(SAC):
             )
         if env is not None:
             env = as_team_vec_env(env)
+        policy_kwargs = {**self.default_policy_kwargs, **(policy_kwargs or {})}
         super().__init__(
             policy,
             env,
@@ -195,17 +145,7 @@ class HGATSAC(SAC):
             _init_setup_model=_init_setup_model,
         )
 
-    @staticmethod
-    def _wrap_env(env: GymEnv, verbose: int = 0, monitor_wrapper: bool = True) -> VecEnv:
-        return as_team_vec_env(env)
-
     def _setup_model(self) -> None:
-        if self.env is not None:
-            self.n_agents = check_team_env(self.env)
-        self.replay_buffer_class = self.replay_buffer_class or MultiAgentReplayBuffer
-        if not issubclass(self.replay_buffer_class, MultiAgentReplayBuffer):
-            raise ValueError(f"HGATSAC needs a MultiAgentReplayBuffer, got {self.replay_buffer_class.__name__}")
-        self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_agents": self.n_agents}
         super()._setup_model()
         self.actor.n_agents = self.n_agents  # how the communicating actor splits its rows into teams
 
@@ -304,37 +244,3 @@ class HGATSAC(SAC):
         """Team observations (B, N, D) -> the actor's own embeddings (B, N, E) (unshared encoder)."""
         features = self.actor.extract_features(observations.flatten(0, 1), self.actor.features_extractor)
         return features.view(*observations.shape[:2], -1)
-
-    def learn(self, total_timesteps: int, callback: Any = None, log_interval: int = 4, **kwargs: Any) -> HGATSAC:
-        """SB3's ``learn``; ``log_interval`` counts episodes of each game, not of each agent slot
-        (SB3 would count every slot's episode and log ``n_envs`` times per round)."""
-        slot_interval = log_interval * self.n_envs if log_interval else log_interval
-        return super().learn(total_timesteps, callback=callback, log_interval=slot_interval, **kwargs)
-
-    @classmethod
-    def load(  # type: ignore[override]
-        cls,
-        path: str | pathlib.Path | io.BufferedIOBase,
-        env: GymEnv | ParallelEnv | None = None,
-        device: torch.device | str = "auto",
-        custom_objects: dict[str, Any] | None = None,
-        print_system_info: bool = False,
-        force_reset: bool = True,
-        **kwargs: Any,
-    ) -> HGATSAC:
-        """SB3's ``load``; an env with another team size (other entity counts, same groups and
-        features) is accepted and the weights carry over unchanged. Another task is refused."""
-        if env is not None:
-            env = as_team_vec_env(env)
-            data, _, _ = load_from_zip_file(path, device=device, load_data=True)
-            saved, new = layout_of(data["observation_space"]), layout_of(env.observation_space)
-            if saved is None or not saved.is_compatible(new):
-                raise ValueError(
-                    f"this model was trained on observations {data['observation_space']} but the env gives "
-                    f"{env.observation_space}: a model transfers across team sizes (entity counts), not "
-                    "across tasks with other groups or feature sizes"
-                )
-            if data["action_space"] != env.action_space:
-                raise ValueError(f"the model acts in {data['action_space']}, the env expects {env.action_space}")
-            custom_objects = {**(custom_objects or {}), "observation_space": env.observation_space}
-        return super().load(path, env, device, custom_objects, print_system_info, force_reset, **kwargs)

@@ -10,6 +10,8 @@ returns per-agent Q values ``(B, N, 1)``:
 - ``critic="central"`` (the paper's, MAAC-style): Q_i(o, a) = f(g(e_i, a_i), x_i), where e_i is the
   HGAT embedding of o_i and x_i is what g(e_i, a_i) gathers by attention over its teammates'
   g(e_j, a_j), j != i; so every agent's value sees the whole team.
+- ``critic="two_stage"``: the same, with G2ANet's two-stage attention over teammates
+  (:class:`TwoStageAttention`).
 - ``critic="local"``: Q_i(o_i, a_i) on HGAT features, SB3's per-agent critic (an ablation).
 
 The twin Q heads share one embedding of the observations, computed once per call, and run as
@@ -37,7 +39,7 @@ from torch.distributions import Normal
 from sb3_hgat.extractors import HGATExtractor
 from sb3_hgat.hgat import masked_attention
 
-CRITICS = ("central", "local")
+CRITICS = ("central", "two_stage", "local")
 
 
 class StackedLinear(nn.Module):
@@ -81,15 +83,21 @@ class TeamAttention(nn.Module):
         self.query = StackedLinear(n_critics, dim, dim)
         self.key_value = StackedLinear(n_critics, dim, 2 * dim)
 
+    def project(self, codes: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """codes (K, B, N, C) -> queries, keys and values, each (K, B, N, H, d)."""
+        k, batch, n, _ = codes.shape
+        flat = codes.reshape(k, batch * n, -1)
+        query = self.query(flat).view(k, batch, n, self.n_heads, -1)
+        keys, values = self.key_value(flat).view(k, batch, n, 2, self.n_heads, -1).unbind(3)
+        return query, keys, values
+
     def forward(self, codes: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
         """codes (K, B, N, C), one set per critic -> gathered teammate information (K, B, N, C).
 
         ``mask (B, N_i, N_j)``, if given, says which teammates j each agent i hears (never
         itself); an agent that hears nobody gathers zeros."""
-        k, batch, n, _ = codes.shape
-        flat = codes.reshape(k, batch * n, -1)
-        query = self.query(flat).view(k, batch, n, self.n_heads, -1)  # (K, B, N, H, d)
-        keys, values = self.key_value(flat).view(k, batch, n, 2, self.n_heads, -1).unbind(3)
+        n = codes.shape[2]
+        query, keys, values = self.project(codes)
         teammates = ~torch.eye(n, dtype=torch.bool, device=codes.device)  # (N_i, N_j): j != i
         if mask is not None:
             # the fused kernel gives NaN where a row hears nobody; the elementwise form gives zeros
@@ -100,6 +108,36 @@ class TeamAttention(nn.Module):
             return out.transpose(1, 2).reshape(codes.shape)
         # keys and values of every j, broadcast over the observers i
         return masked_attention(query, keys.unsqueeze(2), values.unsqueeze(2), teammates.to(codes.dtype))[0]
+
+
+class TwoStageAttention(TeamAttention):
+    """G2ANet's two-stage attention among teammates (Liu et al., AAAI 2020): a hard gate per pair
+    (i, j), a two-way Gumbel-softmax with straight-through gradients, says whether j matters to i;
+    then x_i = sum_j gate_ij * softmax_j(q_i . k_j) v_j over the teammates. G2ANet reads each pair
+    with a Bi-LSTM over the team; here an MLP on (code_i, code_j) decides, so the gate does not
+    depend on slot order and works at any team size.
+    """
+
+    def __init__(self, dim: int, n_heads: int, n_critics: int = 1, temperature: float = 1.0) -> None:
+        super().__init__(dim, n_heads, n_critics)
+        self.temperature = temperature
+        self.gate = nn.Sequential(StackedLinear(n_critics, 2 * dim, dim), nn.ReLU(), StackedLinear(n_critics, dim, 2))
+        self.last_gate: torch.Tensor | None = None
+
+    def forward(self, codes: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+        k, batch, n, c = codes.shape
+        pairs = torch.cat(
+            [codes.unsqueeze(3).expand(-1, -1, -1, n, -1), codes.unsqueeze(2).expand(-1, -1, n, -1, -1)], -1
+        )
+        logits = self.gate(pairs.view(k, batch * n * n, 2 * c)).view(k, batch, n, n, 2)
+        gate = nn.functional.gumbel_softmax(logits, tau=self.temperature, hard=True)[..., 1]  # (K, B, N_i, N_j)
+        self.last_gate = gate.detach()
+        query, keys, values = self.project(codes)
+        teammates = ~torch.eye(n, dtype=torch.bool, device=codes.device)
+        if mask is not None:
+            teammates = teammates & mask
+        out, _ = masked_attention(query, keys.unsqueeze(2), values.unsqueeze(2), teammates.to(codes.dtype), gate)
+        return out
 
 
 class TeamCommunication(nn.Module):
@@ -239,14 +277,15 @@ class TeamCritic(BaseModel):
         super().__init__(
             observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
         )
-        self.central = critic == "central"
+        self.central = critic in ("central", "two_stage")
         self.n_critics = n_critics
         head_in = features_dim + int(action_space.shape[0])
         if self.central:
             code_dim = features_dim
             # g of every critic in one matmul (they read the same input), then their attention
             self.encoder = nn.Sequential(nn.Linear(head_in, n_critics * code_dim), activation_fn())
-            self.attention = TeamAttention(code_dim, critic_heads, n_critics)
+            attention = TwoStageAttention if critic == "two_stage" else TeamAttention
+            self.attention = attention(code_dim, critic_heads, n_critics)
             head_in = 2 * code_dim
         self.q_networks = stacked_mlp(n_critics, [head_in, *net_arch, 1], activation_fn)
 
@@ -279,7 +318,8 @@ class HGATPolicy(SACPolicy):
     trains the one encoder and the actor reads it detached; False gives the actor an HGAT of its
     own. Plus:
 
-    :param critic: ``"central"`` (MAAC-style attention over teammates, the paper's) or ``"local"``.
+    :param critic: ``"central"`` (MAAC-style attention over teammates, the paper's), ``"two_stage"``
+        (G2ANet's hard and soft attention) or ``"local"``.
     :param critic_heads: attention heads of the central critic.
     :param communication_hops: rounds of messages among teammates in the actor (paper: 3; 0: none).
     :param communication_heads: attention heads of the messages.

@@ -210,7 +210,7 @@ def test_envs_it_cannot_handle_get_a_clear_error():
 
     with pytest.raises(ValueError, match="has no n_agents"):
         HGATSAC("MlpPolicy", sb3_make_vec_env("Pendulum-v1"))
-    with pytest.raises(ValueError, match="critic must be one of \\('central', 'local'\\), got 'global'"):
+    with pytest.raises(ValueError, match="critic must be one of \\('central', 'two_stage', 'local'\\), got 'global'"):
         HGATSAC("MlpPolicy", make_vec_env("navigation", 2, n_envs=1), policy_kwargs={"critic": "global"})
     with pytest.raises(ValueError, match="n-step"):
         HGATSAC("MlpPolicy", make_vec_env("navigation", 2, n_envs=1), n_steps=3)

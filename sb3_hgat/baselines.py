@@ -1,0 +1,54 @@
+"""The paper's attention baselines as HGATSAC variants: the same SAC update on whole teams, team
+replay buffer, evaluation and settings files, with the architecture each method is known for.
+
+The originals differ in more than architecture (MAAC and G2ANet keep one network per agent, DGN
+learns discrete Q values); here every method is parameter-shared SAC on MPE2's continuous
+actions, so that a comparison measures the attention and nothing else (the paper's "identical
+experimental and training settings"). MADDPG, which is no SAC, lives in :mod:`sb3_hgat.maddpg`.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+from sb3_hgat.extractors import DGNExtractor, FlatExtractor
+from sb3_hgat.hgat_sac import HGATSAC
+
+
+class MAAC(HGATSAC):
+    """MAAC (Iqbal & Sha, ICML 2019): an MLP actor on each agent's own observation and the
+    attention critic, where each agent's (observation, action) encoding attends over its
+    teammates' (4 heads). Kept: the critic's structure and its soft actor-critic update. Changed:
+    one actor and one critic shared by all agents (MAAC's per-agent networks would not transfer
+    across team sizes), MPE2's continuous actions instead of discrete ones."""
+
+    default_policy_kwargs: ClassVar[dict[str, Any]] = {
+        "features_extractor_class": FlatExtractor,
+        "share_features_extractor": False,
+        "critic": "central",
+    }
+
+
+class DGN(HGATSAC):
+    """DGN (Jiang et al., ICLR 2020): graph convolution by multi-head attention over all entities
+    at one level (no groups, no inter-group attention), two stacked layers whose outputs are
+    concatenated with the encoding before the heads. Kept: the encoder and its per-agent
+    (local) Q values. Changed: DGN learns discrete Q values; here a SAC actor and critic read the
+    encoder (trained by the critic's loss, as HGATSAC's), for MPE2's continuous actions."""
+
+    default_policy_kwargs: ClassVar[dict[str, Any]] = {"features_extractor_class": DGNExtractor, "critic": "local"}
+
+
+class G2ANet(HGATSAC):
+    """G2ANet (Liu et al., AAAI 2020), in the actor-critic form its paper builds on MAAC: an MLP
+    actor on each agent's own observation and a critic whose attention over teammates has two
+    stages, a hard Gumbel-softmax gate per pair then soft attention over the kept ones
+    (:class:`sb3_hgat.policies.TwoStageAttention`). Changed: the gate reads each pair with an MLP
+    instead of a Bi-LSTM over the team (order-free, any team size); shared networks; continuous
+    actions."""
+
+    default_policy_kwargs: ClassVar[dict[str, Any]] = {
+        "features_extractor_class": FlatExtractor,
+        "share_features_extractor": False,
+        "critic": "two_stage",
+    }

@@ -1,0 +1,77 @@
+"""The paper's baselines: each trains on the team VecEnv, saves and loads, and has the structure
+it is named for."""
+
+import numpy as np
+import pytest
+import torch
+from conftest import TINY
+
+from envs import make_vec_env
+from sb3_hgat import DGN, MAAC, MADDPG, DGNExtractor, FlatExtractor, G2ANet
+from sb3_hgat.maddpg import own_first
+from sb3_hgat.policies import TwoStageAttention
+
+SMALL = {"learning_starts": 100, "batch_size": 64, "seed": 0}
+FLAT = {"net_arch": [32], "features_extractor_kwargs": {"embed_dim": 16}}
+TINY_POLICY = {MAAC: FLAT, G2ANet: FLAT, DGN: TINY, MADDPG: {"net_arch": [32]}}
+
+
+@pytest.mark.parametrize("algo", [MAAC, DGN, G2ANet, MADDPG])
+def test_each_baseline_learns_saves_and_loads_on_a_team(algo, tmp_path):
+    env = make_vec_env("line", 3, n_envs=2, seed=0)
+    model = algo("MlpPolicy", env, policy_kwargs=TINY_POLICY[algo], **SMALL).learn(400)
+    assert model.num_timesteps == 402 and np.isfinite(model.logger.name_to_value["train/critic_loss"])
+    obs = env.reset()
+    actions = model.predict(obs, deterministic=True)[0]
+    model.save(tmp_path / "model")
+    loaded = algo.load(tmp_path / "model", env=make_vec_env("line", 3, n_envs=2, seed=0))
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], actions)
+
+
+def test_each_baseline_has_its_architecture():
+    env = make_vec_env("navigation", 3, n_envs=1)
+    maac = MAAC("MlpPolicy", env, policy_kwargs=FLAT)
+    assert isinstance(maac.actor.features_extractor, FlatExtractor)
+    assert maac.actor.features_extractor is not maac.critic.features_extractor and maac.critic.central
+    dgn = DGN("MlpPolicy", env, policy_kwargs={"features_extractor_kwargs": {"embed_dim": 16, "hops": 2}})
+    assert isinstance(dgn.critic.features_extractor, DGNExtractor) and not dgn.critic.central
+    assert dgn.critic.features_extractor.features_dim == 48  # the encoding and both layers, concatenated
+    g2a = G2ANet("MlpPolicy", env, policy_kwargs=FLAT)
+    assert isinstance(g2a.critic.attention, TwoStageAttention)
+    # the user's policy_kwargs win over a baseline's
+    assert MAAC("MlpPolicy", env, policy_kwargs={**FLAT, "critic": "local"}).critic.central is False
+
+
+def test_the_hard_gate_silences_the_teammates_it_drops():
+    torch.manual_seed(0)
+    attention = TwoStageAttention(8, 2)
+    codes = torch.randn(1, 4, 3, 8)
+    with torch.no_grad():
+        attention.gate[-1].bias[..., 0] = 1e4  # every pair's gate says "drop"
+    assert (attention(codes) == 0).all()
+    with torch.no_grad():
+        attention.gate[-1].bias[..., 0] = -1e4  # every pair kept: the soft attention alone
+    torch.testing.assert_close(attention(codes), super(TwoStageAttention, attention).forward(codes))
+
+
+def test_maddpgs_critic_reads_the_team_from_each_agents_side():
+    team = torch.arange(3.0).view(1, 3, 1)
+    assert own_first(team)[0, :, :, 0].tolist() == [[0, 1, 2], [1, 2, 0], [2, 0, 1]]
+    model = MADDPG("MlpPolicy", make_vec_env("navigation", 3, n_envs=1, seed=0), policy_kwargs={"net_arch": [16]})
+    obs = torch.as_tensor(model.env.reset()).view(1, 3, -1)
+    actions = torch.zeros(1, 3, 5)
+    q = model.critic.q1_forward(obs, actions)
+    torch.testing.assert_close(model.critic.q1_forward(obs, actions, own_actions=actions), q)
+    teammate_moved = actions.clone()
+    teammate_moved[:, 1] = 0.7
+    assert not torch.allclose(model.critic.q1_forward(obs, teammate_moved)[:, 0], q[:, 0])  # centralised
+    own_moved = model.critic.q1_forward(obs, actions, own_actions=teammate_moved)
+    torch.testing.assert_close(own_moved[:, [0, 2]], q[:, [0, 2]])  # only agent 1's own action changed
+
+
+def test_maddpg_refuses_another_team_size_and_says_why(tmp_path):
+    model = MADDPG("MlpPolicy", make_vec_env("navigation", 3, n_envs=1), policy_kwargs={"net_arch": [16]})
+    model.save(tmp_path / "maddpg3")
+    with pytest.raises(ValueError, match="trained on teams of 3 and cannot run 5 agents.*input grows"):
+        MADDPG.load(tmp_path / "maddpg3", env=make_vec_env("navigation", 5, n_envs=1))
+    assert MADDPG.load(tmp_path / "maddpg3").policy.n_agents == 3
