@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sb3_hgat.cli import EVAL_SEED
+from sb3_hgat.experiment import EVAL_SEED
 
 RESULTS = Path(__file__).parent / "results"
 RUNS = RESULTS / "learning_runs"
@@ -28,8 +28,8 @@ def run(algo: str, task: str, n_agents: int, seed: int, timesteps: int, eval_fre
     from stable_baselines3 import SAC
 
     from envs import make_vec_env
-    from sb3_hgat.cli import DEFAULTS, algorithm_kwargs
     from sb3_hgat.evaluation import TeamEvalCallback, evaluate
+    from sb3_hgat.experiment import DEFAULTS, algorithm_kwargs
     from sb3_hgat.hgat_sac import HGATSAC
 
     torch.set_num_threads(1)

@@ -83,7 +83,7 @@ def main() -> None:
     parser.add_argument("--aggregate-only", action="store_true", help="only rebuild the summary")
     args = parser.parse_args()
     if args.name is None:
-        from sb3_hgat.cli import task_defaults
+        from sb3_hgat.experiment import task_defaults
 
         config = task_defaults(args.task or "navigation")
         args.name = f"main_job_{config['task']}{config['n_agents']}"

@@ -9,7 +9,8 @@ import yaml
 
 from envs import make_vec_env
 from sb3_hgat import HGATSAC
-from sb3_hgat.cli import DEFAULTS, carry_over, load_hyperparams, main, play_episode
+from sb3_hgat.cli import main
+from sb3_hgat.experiment import DEFAULTS, carry_over, load_hyperparams, play_episode
 
 TINY = {
     "n_envs": 2,
@@ -171,7 +172,7 @@ def test_user_errors_are_one_clear_line(trained, tmp_path, capsys):
 
 
 def test_each_task_brings_its_own_recipe_and_the_yaml_and_command_line_override_it(tmp_path):
-    from sb3_hgat.cli import TASK_DEFAULTS, task_defaults
+    from sb3_hgat.experiment import TASK_DEFAULTS, task_defaults
 
     line = load_hyperparams(None, "line")
     assert line["n_agents"] == 5 and line["env_kwargs"] == {"action": "force"}
@@ -184,3 +185,41 @@ def test_each_task_brings_its_own_recipe_and_the_yaml_and_command_line_override_
     assert from_file["task"] == "line" and from_file["env_kwargs"] == {"action": "mpe"} and from_file["n_agents"] == 6
     assert from_file["timesteps"] == line["timesteps"]  # the task's budget where the file is silent
     assert load_hyperparams(str(path), "polygon")["task"] == "polygon"  # the command line wins
+
+
+OFF_POLICY = {"learning_starts": 200, "batch_size": 64}
+FLAT_POLICY = {"net_arch": [16], "features_extractor_kwargs": {"embed_dim": 16}}
+
+
+@pytest.mark.parametrize(
+    "algo, algorithm",
+    [
+        ("maddpg", {**OFF_POLICY, "policy_kwargs": {"net_arch": [16]}}),
+        ("maac", {**OFF_POLICY, "policy_kwargs": FLAT_POLICY}),
+        ("g2anet", {**OFF_POLICY, "policy_kwargs": FLAT_POLICY}),
+        ("dgn", {**OFF_POLICY, "policy_kwargs": {"net_arch": [16], "features_extractor_kwargs": {"embed_dim": 8}}}),
+        ("sac", {**OFF_POLICY, "policy_kwargs": {"net_arch": [16]}}),
+        ("ppo", {"n_steps": 64, "batch_size": 64, "policy_kwargs": {"net_arch": [16]}}),
+    ],
+)
+def test_every_algo_trains_evaluates_and_records_itself(tmp_path, capsys, algo, algorithm):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump({"n_envs": 2, "eval_episodes": 4, "eval_freq": 400, "algorithm": algorithm}))
+    out = tmp_path / algo
+    argv = ["train", "--algo", algo, "--timesteps", "800", "--hyperparams", str(path), "--out", str(out)]
+    assert main([*argv, "--no-progress-bar"]) == 0
+    assert yaml.safe_load((out / "hyperparams.yaml").read_text())["algo"] == algo
+    assert json.loads((out / "evaluation.json").read_text())["algo"] == algo
+    capsys.readouterr()
+    assert main(["evaluate", str(out / "model.zip"), "--episodes", "4"]) == 0  # the file says which class
+    assert "S% = " in capsys.readouterr().out
+    again = load_hyperparams(str(out / "hyperparams.yaml"))
+    assert (
+        again["algo"] == algo
+        and again["algorithm"] == yaml.safe_load((out / "hyperparams.yaml").read_text())["algorithm"]
+    )
+
+
+def test_an_unknown_algo_is_one_clear_line(capsys):
+    assert main(["train", "--algo", "qmix", "--timesteps", "10"]) == 2
+    assert "algo 'qmix' is unknown; known: hgatsac, maddpg, maac, dgn, g2anet, sac, ppo" in capsys.readouterr().err

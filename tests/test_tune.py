@@ -82,11 +82,13 @@ def test_a_two_trial_study_writes_best_yaml_that_train_takes(tmp_path, base_yaml
     assert (tmp_path / "run" / "model.zip").is_file()
 
 
-def test_the_plain_sac_baseline_is_tuned_the_same_way(tmp_path, base_yaml):
+@pytest.mark.parametrize("algo", ["sac", "ppo", "maddpg", "maac", "g2anet", "dgn"])
+def test_every_baseline_is_tuned_the_same_way(tmp_path, base_yaml, algo):
     storage = tmp_path / "study.db"
-    assert main(tune_args(storage, "sac", base_yaml, n_trials=1, extra=["--algo", "sac"])) == 0
-    _, trials = finished(storage, "sac")
-    assert len(trials) == 1 and "embed_dim" not in trials[0].params
+    assert main(tune_args(storage, algo, base_yaml, n_trials=1, extra=["--algo", algo])) == 0
+    study, trials = finished(storage, algo)
+    assert len(trials) == 1 and ("embed_dim" in trials[0].params) == (algo in ("maac", "g2anet", "dgn"))
+    assert study.user_attrs["base_config"]["algo"] == algo
 
 
 def make_study(tmp_path, pruner=None):
@@ -96,7 +98,7 @@ def make_study(tmp_path, pruner=None):
 
 
 def base_config():
-    from sb3_hgat.cli import DEFAULTS, deep_update
+    from sb3_hgat.experiment import DEFAULTS, deep_update
 
     return deep_update(DEFAULTS, {**TINY_BASE, "n_agents": 2, "timesteps": 300})
 

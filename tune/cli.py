@@ -16,8 +16,9 @@ from typing import Any
 
 import optuna
 
-from sb3_hgat.cli import CLIError, load_hyperparams
+from sb3_hgat.experiment import ConfigError, load_hyperparams
 from tune.objective import Objective
+from tune.search_space import SPACES
 from tune.storage import StorageError, open_storage
 from tune.worker import pruners, run_worker, samplers
 
@@ -26,7 +27,7 @@ def base_config(args: argparse.Namespace) -> dict[str, Any]:
     from envs.tasks import get_task
 
     get_task(args.task)  # a clear error for an unknown task, before any study is touched
-    config = load_hyperparams(args.hyperparams, args.task)
+    config = load_hyperparams(args.hyperparams, args.task, args.algo)
     config.update(timesteps=args.timesteps, seed=args.seed, eval_episodes=args.eval_episodes)
     if args.n_agents is not None:
         config["n_agents"] = args.n_agents
@@ -45,7 +46,7 @@ def open_study(storage: str | None, name: str, create: bool, **kwargs: Any) -> o
         return optuna.load_study(study_name=name, storage=backend, **kwargs)
     except KeyError as error:
         known = ", ".join(s.study_name for s in optuna.get_all_study_summaries(backend)) or "none"
-        raise CLIError(f"no study {name!r} in that storage; studies there: {known}") from error
+        raise ConfigError(f"no study {name!r} in that storage; studies there: {known}") from error
 
 
 def cmd_tune(args: argparse.Namespace) -> None:
@@ -93,7 +94,7 @@ def build_parser(report: bool) -> argparse.ArgumentParser:
     parser.add_argument("--n-agents", type=int, help="team size (default: the task's)")
     parser.add_argument("--n-envs", type=int, help="games per VecEnv (default: train's)")
     parser.add_argument(
-        "--algo", default="hgatsac", choices=["hgatsac", "sac"], help="what to tune (sac: the baseline)"
+        "--algo", default="hgatsac", choices=list(SPACES), help="what to tune (as sb3-hgat train --algo)"
     )
     parser.add_argument("--n-trials", type=int, default=30, help="trials this worker runs at most")
     parser.add_argument(
@@ -124,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
     try:
         args.func(args)
-    except (CLIError, StorageError, ValueError) as error:
+    except (ConfigError, StorageError, ValueError) as error:
         print(f"tune: error: {error}", file=sys.stderr)
         return 2
     return 0

@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 import optuna
 
-from sb3_hgat.cli import EVAL_SEED, algorithm_kwargs, deep_update, make_envs, make_eval_envs, new_model
 from sb3_hgat.evaluation import Evaluation, TeamEvalCallback
+from sb3_hgat.experiment import EVAL_SEED, deep_update, make_envs, make_eval_envs, new_model
 from tune.search_space import SPACES
 
 
@@ -41,7 +41,8 @@ class TrialEvalCallback(TeamEvalCallback):
 class Objective:
     """Train one trial's settings on ``base_config``'s task for ``timesteps`` agent-steps.
 
-    :param algo: ``"hgatsac"`` or ``"sac"`` (SB3's plain SAC with the same budget and SAC knobs).
+    :param algo: any of ``sb3-hgat train --algo``'s (HGATSAC, the baselines, SB3's SAC and PPO);
+        each gets the same budget and its own search space (tune.search_space.SPACES).
     """
 
     def __init__(self, base_config: dict[str, Any], algo: str = "hgatsac", n_evaluations: int = 4) -> None:
@@ -54,20 +55,13 @@ class Objective:
         self.n_evaluations = n_evaluations
 
     def config(self, trial: optuna.Trial) -> dict[str, Any]:
-        return deep_update(self.base_config, SPACES[self.algo](trial))
+        return deep_update({**self.base_config, "algo": self.algo}, SPACES[self.algo](trial))
 
     def __call__(self, trial: optuna.Trial) -> float:
         config = self.config(trial)
         env = make_envs(config, seed=config["seed"] + trial.number)
         eval_env = make_eval_envs(config, config["eval_episodes"])
-        if self.algo == "hgatsac":
-            model = new_model(config, env, verbose=0)
-        else:
-            from stable_baselines3 import SAC
-
-            kwargs = algorithm_kwargs(config)
-            kwargs["policy_kwargs"] = {"net_arch": kwargs["policy_kwargs"]["net_arch"]}
-            model = SAC("MlpPolicy", env, seed=config["seed"], **kwargs)
+        model = new_model(config, env, verbose=0)
         eval_freq = max(1, config["timesteps"] // self.n_evaluations)
         callback = TrialEvalCallback(trial, eval_env, eval_freq, config["eval_episodes"], eval_seed=EVAL_SEED)
         model.learn(config["timesteps"], callback=callback)

@@ -1,0 +1,368 @@
+"""One experiment, from settings to artefacts: what ``sb3-hgat``, ``python -m tune`` and the
+benchmarks all run.
+
+A run's settings are one dictionary, the shape of a ``hyperparams.yaml``: the task and team, the
+budget, evaluation, the algorithm (``algo``) and its section of keyword arguments. They resolve
+as DEFAULTS, then the algorithm's section (ALGORITHM_DEFAULTS), then the task's recipe
+(TASK_DEFAULTS), then a YAML file, then the command line. Every run writes what it used, so that
+``--hyperparams FILE`` reproduces it.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+# The main job's defaults: navigation with 3 agents, sized to finish within 15 minutes on a
+# 2-core CPU. They depart from the paper's (128-dim, batch 1024) for speed on CPU: 64-dim HGAT and
+# heads, batches of 256 agent rows; the structure (3 hops, central attention critic) is the paper's.
+SAC_SETTINGS: dict[str, Any] = {
+    "learning_rate": 1e-3,
+    "buffer_size": 1_000_000,
+    "learning_starts": 1_000,
+    "batch_size": 256,
+    "tau": 0.005,
+    "gamma": 0.95,
+    "train_freq": 1,
+    "gradient_steps": 1,
+}
+DEFAULTS: dict[str, Any] = {
+    "task": "navigation",
+    "n_agents": 3,
+    "n_envs": 8,
+    "timesteps": 450_000,
+    "seed": 0,
+    "eval_episodes": 100,
+    "eval_freq": 50_000,
+    "env_kwargs": {},
+    "algo": "hgatsac",
+    "algorithm": {
+        **SAC_SETTINGS,
+        "ent_coef": "auto",
+        "policy_kwargs": {
+            "net_arch": [64, 64],
+            "critic": "central",
+            "extractor": "hgat",
+            "features_extractor_kwargs": {"embed_dim": 64, "n_heads": 2, "hops": 3},
+        },
+    },
+}
+# Each method's ``algorithm`` section: the same SAC settings and network sizes for every SAC-based
+# method (the paper's "identical training settings"), each with its own architecture's knobs.
+FLAT_POLICY = {"net_arch": [64, 64], "features_extractor_kwargs": {"embed_dim": 64}}
+ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
+    "hgatsac": DEFAULTS["algorithm"],
+    "maac": {**SAC_SETTINGS, "ent_coef": "auto", "policy_kwargs": FLAT_POLICY},
+    "g2anet": {**SAC_SETTINGS, "ent_coef": "auto", "policy_kwargs": FLAT_POLICY},
+    "dgn": {
+        **SAC_SETTINGS,
+        "ent_coef": "auto",
+        "policy_kwargs": {
+            "net_arch": [64, 64],
+            "features_extractor_kwargs": {"embed_dim": 64, "n_heads": 2, "hops": 2},
+        },
+    },
+    "maddpg": {**SAC_SETTINGS, "exploration_noise": 0.1, "policy_kwargs": {"net_arch": [64, 64]}},
+    "sac": {**SAC_SETTINGS, "ent_coef": "auto", "policy_kwargs": {"net_arch": [64, 64]}},
+    "ppo": {
+        "learning_rate": 3e-4,
+        "n_steps": 128,
+        "batch_size": 256,
+        "n_epochs": 10,
+        "gamma": 0.95,
+        "gae_lambda": 0.95,
+        "ent_coef": 0.0,
+        "policy_kwargs": {"net_arch": [64, 64]},
+    },
+}
+# Each task's recipe on top of DEFAULTS, the one place `sb3-hgat train --task T` takes it from: a
+# budget that fits 90 minutes on a 2-core CPU and the action that learned better on that task
+# (benchmarks/results/tasks.md and ablations.md have the measurements). The team size is the
+# paper's, from envs.tasks.
+TASK_DEFAULTS: dict[str, dict[str, Any]] = {
+    "navigation": {},
+    "line": {"timesteps": 2_000_000, "env_kwargs": {"action": "force"}},
+    "polygon": {"timesteps": 1_200_000, "env_kwargs": {"action": "force"}},
+    "pursuit": {"timesteps": 1_500_000},
+}
+EVAL_SEED = 10_000  # evaluation games are seeded apart from training games
+
+
+class ConfigError(ValueError):
+    """Settings that cannot make a run (an unknown task or algorithm, a bad file): one clear line."""
+
+
+def algorithm_class(algo: str) -> type:
+    """The class ``algo`` names: sb3-hgat's team algorithms, or SB3's SAC and PPO with one policy
+    shared by every agent slot of the team VecEnv."""
+    from stable_baselines3 import PPO, SAC
+
+    from sb3_hgat import DGN, HGATSAC, MAAC, MADDPG, G2ANet
+
+    classes = {"hgatsac": HGATSAC, "maddpg": MADDPG, "maac": MAAC, "dgn": DGN, "g2anet": G2ANet, "sac": SAC, "ppo": PPO}
+    if algo not in classes:
+        raise ConfigError(f"algo {algo!r} is unknown; known: {', '.join(classes)}")
+    return classes[algo]
+
+
+def extractor_classes() -> dict[str, type]:
+    from sb3_hgat.extractors import FlatExtractor, GraphAttentionExtractor, HGATExtractor
+
+    return {"hgat": HGATExtractor, "gat": GraphAttentionExtractor, "flat": FlatExtractor}
+
+
+def deep_update(base: dict, update: dict) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in update.items():
+        out[key] = deep_update(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+def task_defaults(task: str, algo: str = "hgatsac") -> dict[str, Any]:
+    """DEFAULTS with ``algo``'s section, and ``task``'s team size and recipe from TASK_DEFAULTS."""
+    from envs.tasks import get_task
+
+    try:
+        n_agents = get_task(task).default_agents
+    except ValueError as error:
+        raise ConfigError(str(error)) from error
+    algorithm_class(algo)  # a clear error for an unknown one
+    base = {**DEFAULTS, "algo": algo, "algorithm": ALGORITHM_DEFAULTS[algo]}
+    return deep_update(base, {"task": task, "n_agents": n_agents, **TASK_DEFAULTS[task]})
+
+
+def load_hyperparams(path: str | None, task: str | None = None, algo: str | None = None) -> dict[str, Any]:
+    """The defaults of the task and algorithm, updated by a YAML file (a run's hyperparams.yaml or
+    tune's best.yaml). Task and algorithm: the arguments' (the command line's), else the file's,
+    else DEFAULTS'."""
+    data: dict[str, Any] = {}
+    if path is not None:
+        file = Path(path)
+        if not file.is_file():
+            raise ConfigError(f"hyper-parameter file {path} does not exist")
+        data = yaml.safe_load(file.read_text()) or {}
+        if not isinstance(data, dict):
+            raise ConfigError(f"{path} must hold a mapping of settings, got {type(data).__name__}")
+        unknown = set(data) - set(DEFAULTS)
+        if unknown:
+            raise ConfigError(f"{path} has unknown settings {sorted(unknown)}; known: {', '.join(DEFAULTS)}")
+    task = task or data.get("task") or DEFAULTS["task"]
+    algo = algo or data.get("algo") or DEFAULTS["algo"]
+    return deep_update(task_defaults(task, algo), {**data, "task": task, "algo": algo})
+
+
+def algorithm_kwargs(config: dict[str, Any]) -> dict[str, Any]:
+    """The config's ``algorithm`` section as keyword arguments of its algorithm's class."""
+    kwargs = copy.deepcopy(config["algorithm"])
+    policy_kwargs = kwargs.pop("policy_kwargs", {})
+    extractor = policy_kwargs.pop("extractor", None)
+    if extractor is not None:
+        classes = extractor_classes()
+        if extractor not in classes:
+            raise ConfigError(f"extractor {extractor!r} is unknown; known: {', '.join(classes)}")
+        policy_kwargs["features_extractor_class"] = classes[extractor]
+    kwargs["policy_kwargs"] = policy_kwargs
+    return kwargs
+
+
+def make_envs(config: dict[str, Any], n_envs: int | None = None, seed: int = 0):
+    from envs import make_vec_env
+
+    try:
+        return make_vec_env(
+            config["task"],
+            config["n_agents"],
+            n_envs=n_envs or config["n_envs"],
+            seed=seed,
+            **config["env_kwargs"],
+        )
+    except ValueError as error:
+        raise ConfigError(str(error)) from error
+
+
+def make_eval_envs(config: dict[str, Any], n_episodes: int, seed: int = EVAL_SEED):
+    """Evaluation games (at most 50 played at once), seeded apart from the training games."""
+    return make_envs(config, n_envs=min(n_episodes, 50), seed=seed)
+
+
+def new_model(config: dict[str, Any], env: Any, tensorboard_log: str | None = None, verbose: int = 1):
+    """A new model of the config's algorithm on ``env``, recording its task (``task_config``)."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from sb3_hgat.team import TeamAlgorithm
+
+    cls = algorithm_class(config["algo"])
+    if not issubclass(cls, TeamAlgorithm):
+        env = VecMonitor(env)  # SB3's SAC and PPO: one policy for every slot, episodes logged per slot
+    try:
+        model = cls(
+            "MlpPolicy",
+            env,
+            seed=config["seed"],
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            **algorithm_kwargs(config),
+        )
+    except TypeError as error:
+        raise ConfigError(f"bad algorithm setting for {config['algo']}: {error}") from error
+    model.task_config = task_config(config, env.n_agents)
+    return model
+
+
+def task_config(config: dict[str, Any], n_agents: int) -> dict[str, Any]:
+    """What a saved model records of its run: the task, team, env settings and algorithm."""
+    return {"task": config["task"], "n_agents": n_agents, "env_kwargs": config["env_kwargs"], "algo": config["algo"]}
+
+
+def load_model(path: str, env: Any = None):
+    """A model saved by any run (its class read from the file), on ``env`` if given."""
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    file = Path(path)
+    if not file.is_file() and not file.with_suffix(".zip").is_file():
+        raise ConfigError(f"model file {path} does not exist")
+    data, _, _ = load_from_zip_file(file, device="cpu", load_data=True)
+    algo = (data.get("task_config") or {}).get("algo", "hgatsac")
+    try:
+        return algorithm_class(algo).load(file, env=env, device="cpu")
+    except ValueError as error:
+        raise ConfigError(str(error)) from error
+
+
+def model_config(model: Any, task: str | None, n_agents: int | None) -> dict[str, Any]:
+    """The task a saved model was trained on, with the caller's overrides."""
+    saved = getattr(model, "task_config", None)
+    if saved is None and task is None:
+        raise ConfigError("this model does not record its task; pass --task")
+    config = copy.deepcopy(DEFAULTS)
+    config.update(saved or {})
+    if task is not None:
+        config["task"] = task
+    if n_agents is not None:
+        config["n_agents"] = n_agents
+    return config
+
+
+def load_for_task(path: str, task: str | None, n_agents: int | None, make_env: Any) -> tuple[Any, dict[str, Any]]:
+    """A saved model on the task it records (or ``task`` / ``n_agents``), loaded with the env that
+    ``make_env(config)`` builds for it: returns the model and the config."""
+    config = model_config(load_model(path), task, n_agents)
+    return load_model(path, env=make_env(config)), config
+
+
+def train_once(
+    config: dict[str, Any],
+    out: Path,
+    progress_bar: bool,
+    model: Any = None,
+    threshold: float | None = None,
+    verbose: int = 0,
+):
+    """Train (a new model, or go on with ``model``), evaluate, and write every artefact under ``out``.
+
+    The terminal gets the progress bar and one line per evaluation; SB3's table of training
+    statistics goes to TensorBoard, and also to the terminal with ``verbose=1``."""
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+
+    from sb3_hgat.evaluation import TeamEvalCallback, evaluate
+
+    out.mkdir(parents=True, exist_ok=True)
+    env = make_envs(config, seed=config["seed"])
+    if model is None:
+        model = new_model(config, env, tensorboard_log=str(out / "tb"), verbose=verbose)
+    model.tensorboard_log = str(out / "tb")
+    model.verbose = verbose
+    eval_env = make_eval_envs(config, config["eval_episodes"])
+    evaluator = TeamEvalCallback(
+        eval_env, config["eval_freq"], config["eval_episodes"], threshold, eval_seed=EVAL_SEED, verbose=1
+    )
+    checkpoints = CheckpointCallback(max(1, config["eval_freq"] // env.num_envs), str(out / "checkpoints"), "model")
+    (out / "hyperparams.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    start = time.perf_counter()
+    model.learn(config["timesteps"], callback=CallbackList([checkpoints, evaluator]), progress_bar=progress_bar)
+    seconds = time.perf_counter() - start
+    model.save(out / "model")
+    eval_env.seed(EVAL_SEED)
+    result = evaluate(model, eval_env, config["eval_episodes"])
+    summary = {
+        **result.as_dict(),
+        "task": config["task"],
+        "n_agents": config["n_agents"],
+        "algo": config["algo"],
+        "timesteps": int(model.num_timesteps),
+        "train_seconds": round(seconds, 1),
+        "eval_seed": EVAL_SEED,
+        "history": [{"timesteps": t, **r.as_dict()} for t, r in evaluator.history],
+    }
+    (out / "evaluation.json").write_text(json.dumps(summary, indent=2))
+    return model, result, summary
+
+
+def carry_over(model: Any, env: Any, path: Path) -> Any:
+    """The same weights on a team of another size: save, then load with the new env."""
+    model.save(path)
+    moved = load_model(str(path), env=env)
+    moved.task_config = {**moved.task_config, "n_agents": env.n_agents}
+    return moved
+
+
+def curriculum(
+    config: dict[str, Any],
+    stages: list[int],
+    timesteps_per_stage: int,
+    out: Path,
+    threshold: float | None,
+    progress_bar: bool,
+    verbose: int = 0,
+    on_stage: Any = None,
+) -> dict[str, Any]:
+    """Train stage by stage over growing teams, the weights carried over (a stage ends at its budget
+    or at ``threshold`` S%), then spend the whole budget from scratch on the last team size: the
+    comparison. ``on_stage(name, result)`` hears each result. Writes and returns curriculum.json."""
+    if len(stages) < 2:
+        raise ConfigError("a curriculum needs at least two team sizes, like 5,10")
+    model, rows = None, []
+    for n in stages:
+        stage = dict(config, n_agents=n, timesteps=timesteps_per_stage)
+        if model is not None:
+            model = carry_over(model, make_envs(stage, seed=stage["seed"]), out / "carry.zip")
+        model, result, summary = train_once(stage, out / f"stage-{n}", progress_bar, model, threshold, verbose)
+        rows.append({"stage": n, **result.as_dict(), "timesteps": summary["timesteps"]})
+        if on_stage:
+            on_stage(f"stage N={n}", result)
+    scratch_config = dict(config, n_agents=stages[-1], timesteps=sum(r["timesteps"] for r in rows))
+    _, scratch, _ = train_once(scratch_config, out / f"scratch-{stages[-1]}", progress_bar, verbose=verbose)
+    if on_stage:
+        on_stage(f"from scratch N={stages[-1]}, same {scratch_config['timesteps']} agent-steps", scratch)
+    report = {"stages": rows, "scratch": {"n_agents": stages[-1], **scratch.as_dict()}}
+    (out / "curriculum.json").write_text(json.dumps(report, indent=2))
+    return report
+
+
+def play_episode(model: Any, config: dict[str, Any], seed: int, on_step=None) -> tuple[Any, int]:
+    """One deterministic episode in a single game; ``on_step(env)`` after each step may return
+    True to stop there. Returns the game (in its last state) and the number of steps."""
+    from envs import make_env
+    from envs.tasks import get_task
+
+    env = make_env(config["task"], config["n_agents"], render_mode="rgb_array", **config["env_kwargs"])
+    controlled = [a for a in env.possible_agents if (get_task(config["task"]).controlled or (lambda _: True))(a)]
+    observations, _ = env.reset(seed=seed)
+    steps = 0
+    while env.agents:
+        actions, _ = model.predict(np.stack([observations[a] for a in controlled]), deterministic=True)
+        action_dict = dict(zip(controlled, actions))
+        others = {a: observations[a] for a in env.possible_agents if a not in action_dict}
+        if others:
+            action_dict.update(env.default_opponent(env, others))
+        observations, *_ = env.step(action_dict)
+        steps += 1
+        if on_step is not None and on_step(env):
+            break
+    return env, steps
