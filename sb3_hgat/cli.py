@@ -40,14 +40,27 @@ def report(result: Any) -> str:
 
 
 # -- commands ----------------------------------------------------------------------------------
+SETTINGS = ("task", "algo", "n_agents", "n_envs", "timesteps", "seed", "eval_episodes", "eval_freq", "hyperparams")
+
+
 def cmd_train(args: argparse.Namespace) -> None:
-    config = load_hyperparams(args.hyperparams, args.task, args.algo)
-    for key in ("n_agents", "n_envs", "timesteps", "seed", "eval_episodes", "eval_freq"):
-        value = getattr(args, key)
-        if value is not None:
-            config[key] = value
-    out = Path(args.out or f"runs/{config['task']}{config['n_agents']}-seed{config['seed']}")
-    _, result, summary = train_once(config, out, progress_bar=not args.no_progress_bar, verbose=args.verbose)
+    if args.resume:
+        given = [f"--{key.replace('_', '-')}" for key in (*SETTINGS, "out") if getattr(args, key) is not None]
+        if given:
+            raise ConfigError(f"--resume takes every setting from the run's hyperparams.yaml; drop {' '.join(given)}")
+        out = Path(args.resume)
+        config = load_hyperparams(str(out / "hyperparams.yaml"))
+    else:
+        config = load_hyperparams(args.hyperparams, args.task, args.algo)
+        for key in SETTINGS[2:-1]:
+            value = getattr(args, key)
+            if value is not None:
+                config[key] = value
+        if args.save_replay_buffer:
+            config["save_replay_buffer"] = True
+        out = Path(args.out or f"runs/{config['task']}{config['n_agents']}-seed{config['seed']}")
+    progress_bar = not args.no_progress_bar
+    _, result, summary = train_once(config, out, progress_bar, verbose=args.verbose, resume=bool(args.resume))
     print(
         f"{config['algo']} on {config['task']} with {config['n_agents']} agents, {summary['timesteps']} agent-steps "
         f"in {summary['train_seconds'] / 60:.1f} min:"
@@ -160,6 +173,10 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--eval-freq", type=int, help=f"agent-steps between evaluations (default {d['eval_freq']})")
     train.add_argument("--hyperparams", help="YAML file of settings (a run's hyperparams.yaml, tune's best.yaml)")
     train.add_argument("--out", help="output folder (default runs/TASKN-seedS)")
+    train.add_argument(
+        "--save-replay-buffer", action="store_true", help="checkpoints keep the replay buffer (for --resume)"
+    )
+    train.add_argument("--resume", metavar="DIR", help="go on with the killed run in DIR, to its total budget")
     train.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
     train.add_argument("--verbose", action="store_const", const=1, default=0, help="print SB3's training table too")
     train.set_defaults(func=cmd_train)

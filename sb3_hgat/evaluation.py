@@ -7,8 +7,10 @@ team's mean reward.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -94,7 +96,9 @@ class TeamEvalCallback(EveryNTimesteps):
     ``eval/mean_return`` to SB3's logger (TensorBoard shows them) and optionally stop training
     once the success rate reaches ``success_threshold``. With ``eval_seed`` every evaluation plays
     the same games, so the points of a curve differ by the policy only. SB3's ``EveryNTimesteps``
-    keeps the schedule; the evaluation is this callback's own event.
+    keeps the schedule; the evaluation is this callback's own event. With ``log_path`` each
+    evaluation is also appended to a JSON-lines file, and the ones already there (a resumed run's)
+    start the history.
     """
 
     def __init__(
@@ -105,6 +109,7 @@ class TeamEvalCallback(EveryNTimesteps):
         success_threshold: float | None = None,
         eval_seed: int | None = None,
         verbose: int = 0,
+        log_path: str | Path | None = None,
     ) -> None:
         super().__init__(eval_freq, callback=None)  # type: ignore[arg-type]
         self.verbose = verbose
@@ -112,13 +117,21 @@ class TeamEvalCallback(EveryNTimesteps):
         self.eval_seed = eval_seed
         self.n_eval_episodes = n_eval_episodes
         self.success_threshold = success_threshold
+        self.log_path = None if log_path is None else Path(log_path)
         self.history: list[tuple[int, Evaluation]] = []
+        if self.log_path is not None and self.log_path.is_file():
+            for line in self.log_path.read_text().splitlines():
+                entry = json.loads(line)
+                self.history.append((entry.pop("timesteps"), Evaluation(**entry)))
 
     def _on_event(self) -> bool:
         if self.eval_seed is not None:
             self.eval_env.seed(self.eval_seed)
         result = evaluate(self.model, self.eval_env, self.n_eval_episodes)
         self.history.append((self.num_timesteps, result))
+        if self.log_path is not None:
+            with self.log_path.open("a") as log:
+                log.write(json.dumps({"timesteps": self.num_timesteps, **result.as_dict()}) + "\n")
         self.logger.record("eval/success_rate", result.success_rate)
         self.logger.record("eval/mean_return", result.mean_return)
         self.logger.record("eval/mean_ep_length", result.mean_length)

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 
 # The main job's defaults: navigation with 3 agents, sized to finish within 15 minutes on a
 # 2-core CPU. They depart from the paper's (128-dim, batch 1024) for speed on CPU: 64-dim HGAT and
@@ -41,6 +42,7 @@ DEFAULTS: dict[str, Any] = {
     "eval_episodes": 100,
     "eval_freq": 50_000,
     "env_kwargs": {},
+    "save_replay_buffer": False,  # checkpoints keep the replay buffer too, so a resumed run has it
     "algo": "hgatsac",
     "algorithm": {
         **SAC_SETTINGS,
@@ -256,6 +258,41 @@ def load_for_task(path: str, task: str | None, n_agents: int | None, make_env: A
     return load_model(path, env=make_env(config)), config
 
 
+class Checkpoints(CheckpointCallback):
+    """SB3's CheckpointCallback that keeps only the latest replay buffer: each is the whole buffer
+    (hundreds of MB at 1M agent-steps), and a resumed run needs only the last one."""
+
+    def _on_step(self) -> bool:
+        keep = super()._on_step()
+        if self.save_replay_buffer and self.n_calls % self.save_freq == 0:
+            latest = Path(self._checkpoint_path("replay_buffer_", extension="pkl"))
+            for old in Path(self.save_path).glob("model_replay_buffer_*_steps.pkl"):
+                if old != latest:
+                    old.unlink()
+        return keep
+
+
+def latest_checkpoint(out: Path) -> tuple[Path, int]:
+    """The last model checkpoint under ``out/checkpoints`` and its step count."""
+    found = [(int(p.stem.split("_")[1]), p) for p in (out / "checkpoints").glob("model_*_steps.zip")]
+    if not found:
+        raise ConfigError(f"no checkpoint under {out}/checkpoints to resume from")
+    steps, path = max(found)
+    return path, steps
+
+
+def resume_model(out: Path, env: Any, verbose: int = 0) -> Any:
+    """The run under ``out`` as its last checkpoint left it: model, step count and replay buffer."""
+    path, steps = latest_checkpoint(out)
+    model = load_model(str(path), env=env)
+    buffer = out / "checkpoints" / f"model_replay_buffer_{steps}_steps.pkl"
+    if buffer.is_file():
+        model.load_replay_buffer(buffer)
+    elif hasattr(model, "replay_buffer"):
+        print(f"resuming at {steps} agent-steps with an empty replay buffer (none was saved: --save-replay-buffer)")
+    return model
+
+
 def train_once(
     config: dict[str, Any],
     out: Path,
@@ -263,29 +300,49 @@ def train_once(
     model: Any = None,
     threshold: float | None = None,
     verbose: int = 0,
+    resume: bool = False,
 ):
-    """Train (a new model, or go on with ``model``), evaluate, and write every artefact under ``out``.
+    """Train (a new model, go on with ``model``, or ``resume`` the run under ``out`` from its last
+    checkpoint up to the same total budget), evaluate, and write every artefact under ``out``.
 
     The terminal gets the progress bar and one line per evaluation; SB3's table of training
     statistics goes to TensorBoard, and also to the terminal with ``verbose=1``."""
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
-
     from sb3_hgat.evaluation import TeamEvalCallback, evaluate
 
     out.mkdir(parents=True, exist_ok=True)
     env = make_envs(config, seed=config["seed"])
+    log = out / "evaluations.jsonl"
+    if resume:
+        model = resume_model(out, env)
+        kept = [line for line in log.read_text().splitlines() if json.loads(line)["timesteps"] <= model.num_timesteps]
+        log.write_text("".join(line + "\n" for line in kept))
+    else:
+        log.unlink(missing_ok=True)
     if model is None:
         model = new_model(config, env, tensorboard_log=str(out / "tb"), verbose=verbose)
     model.tensorboard_log = str(out / "tb")
     model.verbose = verbose
     eval_env = make_eval_envs(config, config["eval_episodes"])
     evaluator = TeamEvalCallback(
-        eval_env, config["eval_freq"], config["eval_episodes"], threshold, eval_seed=EVAL_SEED, verbose=1
+        eval_env, config["eval_freq"], config["eval_episodes"], threshold, EVAL_SEED, verbose=1, log_path=log
     )
-    checkpoints = CheckpointCallback(max(1, config["eval_freq"] // env.num_envs), str(out / "checkpoints"), "model")
+    # an unbroken run's schedule: the next evaluation comes eval_freq after the last one logged
+    evaluator.last_time_trigger = evaluator.history[-1][0] if evaluator.history else 0
+    checkpoints = Checkpoints(
+        max(1, config["eval_freq"] // env.num_envs),
+        str(out / "checkpoints"),
+        "model",
+        save_replay_buffer=config["save_replay_buffer"],
+    )
     (out / "hyperparams.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
     start = time.perf_counter()
-    model.learn(config["timesteps"], callback=CallbackList([checkpoints, evaluator]), progress_bar=progress_bar)
+    budget = config["timesteps"] - model.num_timesteps if resume else config["timesteps"]
+    model.learn(
+        budget,
+        callback=CallbackList([checkpoints, evaluator]),
+        progress_bar=progress_bar,
+        reset_num_timesteps=not resume,
+    )
     seconds = time.perf_counter() - start
     model.save(out / "model")
     eval_env.seed(EVAL_SEED)

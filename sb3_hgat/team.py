@@ -74,6 +74,9 @@ class TeamAlgorithm:
     """Mixin for an SB3 off-policy algorithm that trains one policy shared by a team."""
 
     n_agents: int
+    # the run a model comes from (task, n_agents, env_kwargs, algo), set by sb3_hgat.experiment
+    # and saved with the model, so that evaluate/render/curriculum rebuild its env; None if unknown
+    task_config: dict[str, Any] | None = None
 
     @staticmethod
     def _wrap_env(env: GymEnv, verbose: int = 0, monitor_wrapper: bool = True) -> VecEnv:

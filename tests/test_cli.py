@@ -223,3 +223,35 @@ def test_every_algo_trains_evaluates_and_records_itself(tmp_path, capsys, algo, 
 def test_an_unknown_algo_is_one_clear_line(capsys):
     assert main(["train", "--algo", "qmix", "--timesteps", "10"]) == 2
     assert "algo 'qmix' is unknown; known: hgatsac, maddpg, maac, dgn, g2anet, sac, ppo" in capsys.readouterr().err
+
+
+def test_a_killed_run_resumes_from_its_last_checkpoint_with_its_replay_buffer(tmp_path, tiny_yaml, capsys, monkeypatch):
+    from sb3_hgat.evaluation import TeamEvalCallback
+
+    out = tmp_path / "run"
+    argv = ["train", "--timesteps", "1200", "--eval-freq", "400", "--hyperparams", tiny_yaml, "--out", str(out)]
+    evaluate = TeamEvalCallback._on_event
+
+    def killed_at_the_second_evaluation(self):
+        if len(self.history) == 1:
+            raise KeyboardInterrupt
+        return evaluate(self)
+
+    monkeypatch.setattr(TeamEvalCallback, "_on_event", killed_at_the_second_evaluation)
+    with pytest.raises(KeyboardInterrupt):
+        main([*argv, "--save-replay-buffer", "--no-progress-bar"])
+    monkeypatch.undo()
+    checkpoints = out / "checkpoints"
+    assert not (out / "model.zip").exists()
+    # the checkpoint at 792 agent-steps came before the kill at 804; only the latest buffer is kept
+    assert [p.name for p in checkpoints.glob("*.pkl")] == ["model_replay_buffer_792_steps.pkl"]
+    capsys.readouterr()
+    assert main(["train", "--resume", str(out), "--no-progress-bar"]) == 0
+    assert "empty replay buffer" not in capsys.readouterr().out
+    resumed = json.loads((out / "evaluation.json").read_text())
+    assert resumed["timesteps"] == 1200  # the same total budget
+    assert [h["timesteps"] for h in resumed["history"]] == [402, 804]  # the schedule of an unbroken run
+    assert HGATSAC.load(out / "model.zip").num_timesteps == 1200
+    assert main(["train", "--resume", str(out), "--seed", "3"]) == 2
+    assert "--resume takes every setting from the run's hyperparams.yaml; drop --seed" in capsys.readouterr().err
+    assert main(["train", "--resume", str(tmp_path / "nothing")]) == 2
