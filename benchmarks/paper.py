@@ -1,0 +1,249 @@
+"""The paper's comparison (Li et al., Tables 1-3), every method under one set of settings.
+
+    python -m benchmarks.paper --table 1 [--budget smoke|laptop|paper] [--seeds 0 1 2] [--workers 2]
+    python -m benchmarks.paper --table 1 --aggregate-only     # rebuild the table from finished runs
+
+Table 1: every method on navigation 3, line 5, polygon 4 and pursuit 4. Table 2: navigation at 3,
+7, 11 and 15 agents. Table 3: HGATSAC's line 5 -> 10 curriculum against training 10 from scratch
+on the same total budget. Each cell is ``sb3_hgat.experiment``'s run (the task's recipe, the
+method's defaults) with the budget's overrides; two run at a time on two cores, one torch thread
+each. Every finished run is a JSON under ``benchmarks/results/paper_runs/<budget>/``, so a killed
+grid resumes where it stopped. Output: ``paper_table<T>.md`` (S% and MEL, mean ± std over seeds,
+the paper's figure beside each, the ceiling as a row) and ``paper_table<T>.png`` (S% and return
+against agent-steps, a panel per task).
+
+Budgets: ``smoke`` checks the plumbing in minutes (its numbers mean nothing); ``laptop`` is each
+task's own budget (``sb3-hgat train``'s, 0.45-2M agent-steps, 10-60 minutes a run on a 2-core CPU:
+a table is several sessions of background compute); ``paper`` is MAAC's 50 000 episodes of 25
+steps with batches of 1024 agent rows (for a GPU or a cluster).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+RESULTS = Path(__file__).parent / "results"
+METHODS = ("maddpg", "g2anet", "dgn", "maac", "hgatsac", "sac", "ppo")
+NAMES = {"maddpg": "MADDPG", "g2anet": "G2ANet", "dgn": "DGN", "maac": "MAAC", "hgatsac": "HGATSAC (MAHGAC)"}
+NAMES |= {"sac": "SAC (SB3, shared)", "ppo": "PPO (SB3, shared)"}
+TABLE_CELLS = {
+    1: [("navigation", 3), ("line", 5), ("polygon", 4), ("pursuit", 4)],
+    2: [("navigation", 3), ("navigation", 7), ("navigation", 11), ("navigation", 15)],
+}
+# the paper's S% and MEL (Tables 1 and 2; Table 2 gives no MEL, "-" where a method failed)
+PAPER_TABLE1 = {
+    "maddpg": [(47.39, 3.86), (55.94, 7.12), (65.99, 5.54), (53.94, 5.84)],
+    "g2anet": [(54.98, 5.04), (61.21, 8.22), (70.19, 5.37), (58.42, 6.77)],
+    "dgn": [(79.08, 4.10), (79.62, 7.70), (87.71, 5.53), (66.71, 6.30)],
+    "maac": [(85.03, 4.39), (90.72, 7.23), (91.88, 5.45), (78.69, 6.87)],
+    "hgatsac": [(86.38, 3.72), (91.33, 7.11), (92.87, 5.29), (86.65, 5.78)],
+}
+PAPER_TABLE2 = {
+    "maddpg": [47.39, 13.85, None, None],
+    "g2anet": [54.99, 28.08, None, None],
+    "dgn": [79.08, 70.20, 52.78, 48.12],
+    "maac": [85.03, 83.88, 82.09, 80.12],
+    "hgatsac": [86.38, 86.27, 86.44, 86.20],
+}
+PAPER_TABLE3 = {"scratch": (87.62, 21.82), "stage-5": (91.33, 7.11), "stage-10": (90.51, 18.49)}
+
+
+def budget_overrides(budget: str, algo: str, n_agents: int, task_budget: int) -> dict[str, Any]:
+    """What a budget changes in a run's settings."""
+    if budget == "smoke":
+        algorithm = {"n_steps": 32, "batch_size": 64} if algo == "ppo" else {"learning_starts": 100, "batch_size": 64}
+        return {"timesteps": 600, "n_envs": 2, "eval_episodes": 4, "eval_freq": 300, "algorithm": algorithm}
+    if budget == "laptop":
+        return {"timesteps": task_budget}
+    if budget == "paper":
+        return {"timesteps": 50_000 * 25 * n_agents, "eval_freq": 250_000, "algorithm": {"batch_size": 1024}}
+    raise ValueError(f"budget must be smoke, laptop or paper, got {budget!r}")
+
+
+def cell_config(algo: str, task: str, n_agents: int, seed: int, budget: str) -> dict[str, Any]:
+    from sb3_hgat.experiment import deep_update, task_defaults
+
+    config = task_defaults(task, algo)
+    config.update(n_agents=n_agents, seed=seed)
+    return deep_update(config, budget_overrides(budget, algo, n_agents, config["timesteps"]))
+
+
+def run_name(algo: str, task: str, n_agents: int, seed: int) -> str:
+    return f"{algo}-{task}{n_agents}-seed{seed}"
+
+
+def job_name(job: tuple) -> str:
+    return run_name(*job[:4]) + ("-curriculum" if job[5] == "curriculum" else "")
+
+
+def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, runs: Path = Path("runs")) -> str:
+    """One grid cell, in its own process with one torch thread: train, evaluate, write its JSON."""
+    import torch
+
+    from sb3_hgat.experiment import curriculum, train_once
+
+    algo, task, n_agents, seed, budget, kind = job
+    torch.set_num_threads(1)
+    name = job_name(job)
+    out = runs / "paper" / budget / name
+    start = time.perf_counter()
+    config = cell_config(algo, task, n_agents, seed, budget)
+    if kind == "curriculum":  # Table 3: 5 then 10 agents, half the budget each, against 10 from scratch
+        stages = [5, n_agents]
+        report = curriculum(config, stages, config["timesteps"] // 2, out, None, progress_bar=False)
+        result: dict[str, Any] = {"curriculum": report}
+    else:
+        _, _, result = train_once(config, out, progress_bar=False)
+    minutes = (time.perf_counter() - start) / 60
+    result.update(algo=algo, task=task, n_agents=n_agents, seed=seed, budget=budget, minutes=minutes)
+    path = results / "paper_runs" / budget / f"{name}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(result, indent=2))
+    return name
+
+
+def grid(table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None) -> list[tuple]:
+    if table == 3:
+        return [("hgatsac", "line", 10, seed, budget, "curriculum") for seed in seeds]
+    cells = [cell for cell in TABLE_CELLS[table] if tasks is None or cell[0] in tasks]
+    return [(algo, task, n, seed, budget, "train") for task, n in cells for algo in methods for seed in seeds]
+
+
+def stat(values: list[float]) -> str:
+    array = np.array([v for v in values if np.isfinite(v)], dtype=float)
+    return f"{array.mean():.1f} ± {array.std():.1f}" if array.size else "n/a"
+
+
+def finished_runs(budget: str, results: Path = RESULTS) -> dict[str, dict]:
+    folder = results / "paper_runs" / budget
+    return {p.stem: json.loads(p.read_text()) for p in folder.glob("*.json")} if folder.is_dir() else {}
+
+
+def table_markdown(
+    table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None, results: Path = RESULTS
+) -> str:
+    from envs.scripted import ceiling
+
+    runs = finished_runs(budget, results)
+    lines = [f"# Table {table}, reproduced ({budget} budget)", ""]
+    if table == 3:
+        cells = [runs.get(run_name("hgatsac", "line", 10, s) + "-curriculum") for s in seeds]
+        done = [c["curriculum"] for c in cells if c]
+        lines += ["| | S% | MEL | paper S% | paper MEL |", "|---|---|---|---|---|"]
+        for label, rows, paper in (
+            ("curriculum, stage N = 5", [d["stages"][0] for d in done], PAPER_TABLE3["stage-5"]),
+            ("curriculum, stage N = 10", [d["stages"][-1] for d in done], PAPER_TABLE3["stage-10"]),
+            ("from scratch N = 10, same budget", [d["scratch"] for d in done], PAPER_TABLE3["scratch"]),
+        ):
+            s = stat([100 * r["success_rate"] for r in rows])
+            lines.append(f"| {label} | {s} | {stat([r['mel'] for r in rows])} | {paper[0]:.1f} | {paper[1]:.2f} |")
+        minutes = [c["minutes"] for c in cells if c]
+    else:
+        cells = [cell for cell in TABLE_CELLS[table] if tasks is None or cell[0] in tasks]
+        lines.append("| method | " + " | ".join(f"{t} N = {n}: S% / MEL (paper S%)" for t, n in cells) + " |")
+        lines.append("|---|" + "---|" * len(cells))
+        minutes = []
+        for algo in methods:
+            row = [NAMES[algo]]
+            for task, n in cells:
+                column = TABLE_CELLS[table].index((task, n))  # the paper's column, whatever the filter
+                found = [runs[k] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
+                minutes += [r["minutes"] for r in found]
+                paper = PAPER_TABLE1 if table == 1 else PAPER_TABLE2
+                paper_s = paper.get(algo, [None] * 4)[column]
+                paper_s = paper_s[0] if isinstance(paper_s, tuple) else paper_s
+                ours = (
+                    f"{stat([100 * r['success_rate'] for r in found])} / {stat([r['mel'] for r in found])}"
+                    if found
+                    else "not run"
+                )
+                row.append(ours + (f" ({paper_s:.1f})" if paper_s is not None else " (–)"))
+            lines.append("| " + " | ".join(row) + " |")
+        top = [ceiling(task, n, episodes=100) for task, n in cells]
+        lines.append(
+            "| ceiling: scripted team / chase heuristic | "
+            + " | ".join(f"{100 * c['success_rate']:.1f} / {c['mel']:.1f}" for c in top)
+            + " |"
+        )
+    lines += [
+        "",
+        f"Budget `{budget}`; seeds {', '.join(map(str, seeds))}; each run evaluated on held-out games (seeds 10000+),",
+        "the evaluation count of the budget (100 for laptop and paper); mean ± std over the seeds that finished.",
+        f"Wall-clock: {sum(minutes):.1f} min of runs in all ({len(minutes)} runs, one torch thread each).",
+        f"Command: `python -m benchmarks.paper --table {table} --budget {budget} --seeds {' '.join(map(str, seeds))}`.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None, results: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if table == 3:
+        return
+    runs = finished_runs(budget, results)
+    cells = [cell for cell in TABLE_CELLS[table] if tasks is None or cell[0] in tasks]
+    fig, axes = plt.subplots(2, len(cells), figsize=(3.4 * len(cells), 5.5), squeeze=False)
+    for column, (task, n) in enumerate(cells):
+        for algo in methods:
+            curves = [runs[k]["history"] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
+            curves = [c for c in curves if c]
+            if not curves:
+                continue
+            length = min(len(c) for c in curves)
+            steps = [h["timesteps"] / 1e6 for h in curves[0][:length]]
+            for row, key, scale in ((0, "success_rate", 100), (1, "mean_return", 1)):
+                values = np.mean([[scale * h[key] for h in c[:length]] for c in curves], axis=0)
+                axes[row, column].plot(steps, values, label=NAMES[algo])
+        axes[0, column].set_title(f"{task} N = {n}")
+        axes[1, column].set_xlabel("agent-steps (M)")
+    axes[0, 0].set_ylabel("S% (mean over seeds)")
+    axes[1, 0].set_ylabel("mean return")
+    axes[0, 0].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(results / f"{table_stem(table, budget)}.png", dpi=110)
+
+
+def table_stem(table: int, budget: str) -> str:
+    return f"paper_table{table}" + ("" if budget == "laptop" else f"_{budget}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--table", type=int, choices=[1, 2, 3], required=True)
+    parser.add_argument("--budget", default="laptop", choices=["smoke", "laptop", "paper"])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
+    parser.add_argument("--tasks", nargs="+", help="only these tasks' columns (default: the table's)")
+    parser.add_argument("--workers", type=int, default=2, help="runs at a time, one torch thread each")
+    parser.add_argument("--aggregate-only", action="store_true", help="only rebuild the table from finished runs")
+    parser.add_argument("--results", type=Path, default=RESULTS, help="where the run JSONs and tables go")
+    parser.add_argument("--runs", type=Path, default=Path("runs"), help="where the runs' folders go")
+    args = parser.parse_args(argv)
+    if not args.aggregate_only:
+        done = finished_runs(args.budget, args.results)
+        jobs = grid(args.table, args.methods, args.seeds, args.budget, args.tasks)
+        todo = [job for job in jobs if job_name(job) not in done]
+        print(f"table {args.table}, {args.budget} budget: {len(todo)} of {len(jobs)} runs to go", flush=True)
+        with ProcessPoolExecutor(max(1, args.workers)) as pool:
+            futures = [pool.submit(run_cell, job, args.results, args.runs) for job in todo]
+            for future in futures:
+                print(f"finished {future.result()}", flush=True)
+    text = table_markdown(args.table, args.methods, args.seeds, args.budget, args.tasks, args.results)
+    (args.results / f"{table_stem(args.table, args.budget)}.md").write_text(text)
+    plot(args.table, args.methods, args.seeds, args.budget, args.tasks, args.results)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
