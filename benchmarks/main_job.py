@@ -34,7 +34,7 @@ def train_command(task: str | None, seed: int, hyperparams: str | None) -> list[
 
 
 def run_seed(task: str | None, seed: int, out: Path, hyperparams: str | None) -> None:
-    command = [sys.executable, "-m", "sb3_hgat", *train_command(task, seed, hyperparams)[2:]]
+    command = [sys.executable, "-m", "sb3_hgat", *train_command(task, seed, hyperparams)[1:]]
     command += ["--out", str(out), "--no-progress-bar"]
     start = time.perf_counter()
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
