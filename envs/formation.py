@@ -38,8 +38,12 @@ class _FormationEnv(MPEGraphEnv):
     def slots(self) -> np.ndarray:
         raise NotImplementedError
 
+    def success_distance(self) -> float:
+        """The farthest agent's distance to its slot (under the Hungarian assignment)."""
+        return float(assigned_slot_distances(self.pos[: self.n_agents], self.slots()).max())
+
     def is_success(self) -> bool:
-        return bool((assigned_slot_distances(self.pos[: self.n_agents], self.slots()) < SLOT_RADIUS).all())
+        return self.success_distance() < SLOT_RADIUS
 
 
 class LineEnv(_FormationEnv):

@@ -28,11 +28,15 @@ class NavigationEnv(MPEGraphEnv):
         self.metadata = {**self.metadata, "name": "navigation"}
         self.n_agents = n_agents
 
-    def is_success(self) -> bool:
+    def success_distance(self) -> float:
+        """The least covered landmark's distance to its nearest agent."""
         n = self.n_agents
         agents, landmarks = self.pos[:n], self.pos[n:]
         dist = np.linalg.norm(landmarks[:, None, :] - agents[None, :, :], axis=-1)  # (L, A)
-        return bool((dist.min(axis=1) < COVER_RADIUS).all())
+        return float(dist.min(axis=1).max())
+
+    def is_success(self) -> bool:
+        return self.success_distance() < COVER_RADIUS
 
 
 def scripted_navigation(observations: np.ndarray, n_agents: int, gain: float = 4.0, damping: float = 1.0) -> np.ndarray:

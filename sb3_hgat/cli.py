@@ -33,9 +33,10 @@ from sb3_hgat.experiment import (
 
 def report(result: Any) -> str:
     mel = "n/a (no success)" if np.isnan(result.mel) else f"{result.mel:.2f} ± {result.mel_std:.2f}"
+    near = "".join(f"   within {r}: {100 * share:.0f}%" for r, share in result.within.items())
     return (
         f"S% = {100 * result.success_rate:.1f}   MEL = {mel}   "
-        f"return = {result.mean_return:.2f} ± {result.return_std:.2f}   ({result.n_episodes} episodes)"
+        f"return = {result.mean_return:.2f} ± {result.return_std:.2f}{near}   ({result.n_episodes} episodes)"
     )
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +32,8 @@ class Evaluation:
     mean_return: float
     return_std: float
     mean_length: float
+    # S% had the rule's radius been each of these (a task with a distance rule; empty otherwise)
+    within: dict[str, float] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
@@ -43,11 +45,22 @@ class Evaluation:
         )
 
 
-def evaluate(model: Any, env: VecEnv, n_episodes: int = 100, deterministic: bool = True) -> Evaluation:
+LOOSER_RADII = (0.1, 0.2)
+
+
+def evaluate(
+    model: Any,
+    env: VecEnv,
+    n_episodes: int = 100,
+    deterministic: bool = True,
+    radii: tuple[float, ...] = LOOSER_RADII,
+) -> Evaluation:
     """Run ``model`` (anything with SB3's ``predict``, or a callable obs -> actions) on a team VecEnv.
 
     Each game plays ``n_episodes / n_games`` episodes (the first games one more when it does not
-    divide), so short episodes are not over-counted, as in SB3's ``evaluate_policy``.
+    divide), so short episodes are not over-counted, as in SB3's ``evaluate_policy``. Where the
+    task's success is a distance, ``within`` also gives the share of episodes that came within
+    each of ``radii`` at some step: a near miss shows.
     """
     n_agents = int(getattr(env, "n_agents", 0))
     if n_agents < 1:
@@ -61,24 +74,30 @@ def evaluate(model: Any, env: VecEnv, n_episodes: int = 100, deterministic: bool
     else:
         policy = model
     counts = np.zeros(n_games, dtype=int)
-    returns, lengths, successes = [], [], []
+    returns, lengths, successes, nearest = [], [], [], []
     running_return = np.zeros(n_games)
     running_length = np.zeros(n_games, dtype=int)
+    running_nearest = np.full(n_games, np.inf)  # the episode's least success distance so far
     obs = env.reset()
     while (counts < targets).any():
         obs, rewards, dones, infos = env.step(policy(obs))
         running_return += rewards.reshape(n_games, n_agents).mean(1)
         running_length += 1
+        distance = np.array([infos[g * n_agents].get("success_distance", np.nan) for g in range(n_games)])
+        running_nearest = np.fmin(running_nearest, distance)
         for g in np.flatnonzero(dones.reshape(n_games, n_agents)[:, 0]):
             if counts[g] < targets[g]:
                 returns.append(running_return[g])
                 lengths.append(running_length[g])
                 successes.append(bool(infos[g * n_agents].get("is_success", False)))
+                nearest.append(running_nearest[g])
                 counts[g] += 1
             running_return[g] = 0.0
             running_length[g] = 0
-    returns, lengths, successes = np.array(returns), np.array(lengths), np.array(successes)
+            running_nearest[g] = np.inf
+    returns, lengths, successes, nearest = map(np.array, (returns, lengths, successes, nearest))
     won = lengths[successes]
+    within = {} if np.isinf(nearest).all() else {f"{r:g}": float((nearest < r).mean()) for r in radii}
     return Evaluation(
         n_episodes=len(returns),
         success_rate=float(successes.mean()),
@@ -88,6 +107,7 @@ def evaluate(model: Any, env: VecEnv, n_episodes: int = 100, deterministic: bool
         mean_return=float(returns.mean()),
         return_std=float(returns.std()),
         mean_length=float(lengths.mean()),
+        within=within,
     )
 
 

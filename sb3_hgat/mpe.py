@@ -157,6 +157,12 @@ class MPEGraphEnv(ParallelEnv):
         """The task's success rule on the current state (``self.pos``, ``self.vel``)."""
         return False
 
+    def success_distance(self) -> float | None:
+        """How far the team is from a distance rule's success: the distance the rule's radius is
+        held against (None where success is not a distance). Reported in ``info``, so that an
+        evaluation can count near misses at looser radii."""
+        return None
+
     def rewards(self) -> Sequence[float]:
         """Per-agent rewards for the step just taken, in ``possible_agents`` order."""
         return [self.raw.rewards[name] for name in self.possible_agents]
@@ -184,7 +190,9 @@ class MPEGraphEnv(ParallelEnv):
         rewards = dict(zip(names, map(float, self.rewards())))
         terminations = dict.fromkeys(names, success)
         truncations = dict.fromkeys(names, truncated)
-        infos = {name: {"is_success": success} for name in names}
+        distance = self.success_distance()
+        info = {"is_success": success} if distance is None else {"is_success": success, "success_distance": distance}
+        infos = {name: dict(info) for name in names}
         observations = self._observations()
         if success or truncated:
             self.agents = []

@@ -18,6 +18,15 @@ def test_a_controller_that_knows_every_position_succeeds_and_a_motionless_one_fa
     still = evaluate(lambda obs: np.zeros((len(obs), 5), dtype=np.float32), env, 100)
     assert still.success_rate <= 0.02 and still.mean_length == 25
     assert scripted.mean_return > still.mean_return
+    # near misses at looser radii: never fewer than the rule's successes, more the looser the radius
+    assert scripted.within["0.1"] >= scripted.success_rate and scripted.within["0.2"] >= scripted.within["0.1"]
+    assert still.within["0.2"] <= 0.1
+
+
+def test_a_task_without_a_distance_rule_reports_no_near_misses():
+    env = make_vec_env("pursuit", 3, n_envs=4, seed=0)
+    result = evaluate(lambda obs: np.zeros((len(obs), 5), dtype=np.float32), env, 4)
+    assert result.within == {}
 
 
 class ScriptedEpisodes(VecEnv):

@@ -65,7 +65,9 @@ def fail_dead_workers_trials(study: optuna.Study) -> list[int]:
     for trials started on this host (journal files have no heartbeat). Returns their numbers.
     Optuna has no public call that fails another process's trial with a reason: this one and
     :func:`heartbeat` use its storage directly (hence the version bound in setup.cfg)."""
-    optuna.storages.fail_stale_trials(study)  # a no-op on storages without heartbeats
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        optuna.storages.fail_stale_trials(study)  # a no-op on storages without heartbeats
     host = socket.gethostname()
     failed = []
     for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
