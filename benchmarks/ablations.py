@@ -1,0 +1,101 @@
+"""What each change buys, on the same seeds and budget: ``benchmarks/results/ablations.md``.
+
+    python -m benchmarks.main_job --name comm_navigation3 --hyperparams benchmarks/ablations/communication.yaml
+    python -m benchmarks.ablations                   # re-evaluates every seed's model of each row
+
+Each row is a set of runs of ``benchmarks.main_job`` (``runs/<name>/seed<S>/``); every seed's saved
+model plays the same 100 held-out games (seeds 10000+), so that the rows differ by the change only.
+Beside the rule's S% it gives the S% had the radius been 0.1 or 0.2 (a near miss shows).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+RESULTS = Path(__file__).parent / "results"
+# (task, change, runs folder, settings file): rows of one task compare against its first
+ROWS = [
+    ("navigation N = 3", "the default actor (no messages)", "main_job_navigation3", "defaults"),
+    (
+        "navigation N = 3",
+        "communicating actor, 3 rounds of messages",
+        "comm_navigation3",
+        "benchmarks/ablations/communication.yaml",
+    ),
+    ("line N = 5", "the default (force action)", "main_job_line5", "defaults"),
+    ("polygon N = 4", "the default (force action)", "main_job_polygon4", "defaults"),
+]
+
+
+def evaluate_runs(name: str, episodes: int) -> list[dict]:
+    from sb3_hgat.evaluation import evaluate
+    from sb3_hgat.experiment import EVAL_SEED, load_for_task, make_eval_envs
+
+    rows = []
+    for folder in sorted((Path("runs") / name).glob("seed*")):
+        if not (folder / "model.zip").is_file():
+            continue
+        model, config = load_for_task(str(folder / "model.zip"), None, None, lambda c: make_eval_envs(c, episodes))
+        env = model.get_env()
+        env.seed(EVAL_SEED)  # loading re-seeded it with the training seed
+        result = evaluate(model, env, episodes)
+        saved = json.loads((folder / "evaluation.json").read_text())
+        minutes = json.loads((folder / "wall_clock.json").read_text())["command_seconds"] / 60
+        seed = int(folder.name.removeprefix("seed"))
+        rows.append({"seed": seed, "timesteps": saved["timesteps"], "minutes": minutes, **result.as_dict()})
+    return rows
+
+
+def stat(values: list[float], scale: float = 1.0) -> str:
+    array = scale * np.array(values, dtype=float)
+    array = array[np.isfinite(array)]
+    return f"{array.mean():.1f} ± {array.std():.1f}" if array.size else "n/a"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--episodes", type=int, default=100)
+    args = parser.parse_args()
+    lines = [
+        "# Ablations: one change per row, the same seeds and budget as the row it is compared with",
+        "",
+        "Every seed's final model replayed on the same 100 held-out games (seeds 10000+, deterministic",
+        "actions, the paper's 25-step episodes); S% under the task's rule, then the S% had the rule's",
+        "radius been 0.1 or 0.2 (the share of episodes whose team came that close at some step).",
+        "`python -m benchmarks.ablations` rebuilds it from the runs of `python -m benchmarks.main_job`.",
+        "",
+        "| task | change | settings | seeds | S% per seed | S% | S% within 0.1 | S% within 0.2 | return "
+        "| agent-steps | minutes per run |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for task, change, name, settings in ROWS:
+        runs = evaluate_runs(name, args.episodes)
+        if not runs:
+            lines.append(f"| {task} | {change} | {settings} | – | not run | | | | | | |")
+            continue
+        within = {r: [run["within"].get(r, np.nan) for run in runs] for r in ("0.1", "0.2")}
+        cells = [
+            task,
+            change,
+            f"`{settings}`" if settings != "defaults" else "defaults",
+            ", ".join(str(run["seed"]) for run in runs),
+            " / ".join(f"{100 * run['success_rate']:.0f}" for run in runs),
+            f"**{stat([run['success_rate'] for run in runs], 100)}**",
+            stat(within["0.1"], 100),
+            stat(within["0.2"], 100),
+            stat([run["mean_return"] for run in runs]),
+            f"{runs[0]['timesteps']:,}",
+            stat([run["minutes"] for run in runs]),
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+        print(lines[-1], flush=True)
+    lines.append("")
+    (RESULTS / "ablations.md").write_text("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
