@@ -288,6 +288,11 @@ def resume_model(out: Path, env: Any, verbose: int = 0) -> Any:
     buffer = out / "checkpoints" / f"model_replay_buffer_{steps}_steps.pkl"
     if buffer.is_file():
         model.load_replay_buffer(buffer)
+        replay = model.replay_buffer
+        if not replay.full:
+            # SB3 stores a step's transition after the callbacks, so the buffer saved at a checkpoint
+            # lacks that step's: the count goes back to the last stored step, which is taken again
+            model.num_timesteps = replay.pos * replay.n_envs
     elif hasattr(model, "replay_buffer"):
         print(f"resuming at {steps} agent-steps with an empty replay buffer (none was saved: --save-replay-buffer)")
     return model
@@ -345,6 +350,8 @@ def train_once(
     )
     seconds = time.perf_counter() - start
     model.save(out / "model")
+    if config["save_replay_buffer"] and hasattr(model, "replay_buffer"):
+        model.save_replay_buffer(out / "replay_buffer.pkl")
     eval_env.seed(EVAL_SEED)
     result = evaluate(model, eval_env, config["eval_episodes"])
     summary = {

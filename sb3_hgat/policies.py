@@ -122,7 +122,6 @@ class TwoStageAttention(TeamAttention):
         super().__init__(dim, n_heads, n_critics)
         self.temperature = temperature
         self.gate = nn.Sequential(StackedLinear(n_critics, 2 * dim, dim), nn.ReLU(), StackedLinear(n_critics, dim, 2))
-        self.last_gate: torch.Tensor | None = None
 
     def forward(self, codes: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
         k, batch, n, c = codes.shape
@@ -131,7 +130,6 @@ class TwoStageAttention(TeamAttention):
         )
         logits = self.gate(pairs.view(k, batch * n * n, 2 * c)).view(k, batch, n, n, 2)
         gate = nn.functional.gumbel_softmax(logits, tau=self.temperature, hard=True)[..., 1]  # (K, B, N_i, N_j)
-        self.last_gate = gate.detach()
         query, keys, values = self.project(codes)
         teammates = ~torch.eye(n, dtype=torch.bool, device=codes.device)
         if mask is not None:

@@ -19,8 +19,8 @@ TINY_POLICY = {MAAC: FLAT, G2ANet: FLAT, DGN: TINY, MADDPG: {"net_arch": [32]}}
 @pytest.mark.parametrize("algo", [MAAC, DGN, G2ANet, MADDPG])
 def test_each_baseline_learns_saves_and_loads_on_a_team(algo, tmp_path):
     env = make_vec_env("line", 3, n_envs=2, seed=0)
-    model = algo("MlpPolicy", env, policy_kwargs=TINY_POLICY[algo], **SMALL).learn(400)
-    assert model.num_timesteps == 402 and np.isfinite(model.logger.name_to_value["train/critic_loss"])
+    model = algo("MlpPolicy", env, policy_kwargs=TINY_POLICY[algo], **SMALL).learn(2000)
+    assert model.num_timesteps == 2004 and np.isfinite(model.logger.name_to_value["train/critic_loss"])
     obs = env.reset()
     actions = model.predict(obs, deterministic=True)[0]
     model.save(tmp_path / "model")
@@ -52,6 +52,39 @@ def test_the_hard_gate_silences_the_teammates_it_drops():
     with torch.no_grad():
         attention.gate[-1].bias[..., 0] = -1e4  # every pair kept: the soft attention alone
     torch.testing.assert_close(attention(codes), super(TwoStageAttention, attention).forward(codes))
+
+
+def test_the_hard_gate_is_zero_or_one_and_its_gradients_flow(monkeypatch):
+    torch.manual_seed(0)
+    attention = TwoStageAttention(8, 2)
+    gates, gumbel_softmax = [], torch.nn.functional.gumbel_softmax
+
+    def recorded(*args, **kwargs):
+        gates.append(gumbel_softmax(*args, **kwargs))
+        return gates[-1]
+
+    monkeypatch.setattr(torch.nn.functional, "gumbel_softmax", recorded)
+    attention(torch.randn(1, 16, 4, 8)).sum().backward()
+    assert set(gates[0].unique().tolist()) == {0.0, 1.0}  # hard in the forward pass ...
+    first_layer = attention.gate[0].weight.grad
+    assert first_layer is not None and first_layer.abs().sum() > 0  # ... and trained through it
+
+
+def test_dgns_features_do_not_depend_on_entity_order():
+    from sb3_hgat.layout import layout_of
+
+    env = make_vec_env("navigation", 4, n_envs=1, seed=0)
+    extractor = DGNExtractor(env.observation_space, embed_dim=16, n_heads=2, hops=2)
+    obs = torch.as_tensor(env.reset())
+    layout = layout_of(env.observation_space)
+    permuted = obs.clone()
+    for g, f0, m0, _ in layout.offsets():  # reverse the landmarks' order, features and mask alike
+        if g.name == "landmarks":
+            features = obs[:, f0:m0].view(len(obs), g.max_entities, -1)
+            permuted[:, f0:m0] = features.flip(1).reshape(len(obs), -1)
+            permuted[:, m0 : m0 + g.max_entities] = obs[:, m0 : m0 + g.max_entities].flip(1)
+    assert not torch.equal(permuted, obs)
+    torch.testing.assert_close(extractor(permuted), extractor(obs), atol=1e-5, rtol=1e-5)
 
 
 def test_maddpgs_critic_reads_the_team_from_each_agents_side():

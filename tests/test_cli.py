@@ -252,6 +252,11 @@ def test_a_killed_run_resumes_from_its_last_checkpoint_with_its_replay_buffer(tm
     assert resumed["timesteps"] == 1200  # the same total budget
     assert [h["timesteps"] for h in resumed["history"]] == [402, 804]  # the schedule of an unbroken run
     assert HGATSAC.load(out / "model.zip").num_timesteps == 1200
+    # the replay buffer went on from the saved one: 1200 agent-steps stored, as in an unbroken run
+    from stable_baselines3.common.save_util import load_from_pkl
+
+    buffer = load_from_pkl(out / "replay_buffer.pkl")
+    assert buffer.pos * buffer.n_envs == 1200 and not buffer.full
     assert main(["train", "--resume", str(out), "--seed", "3"]) == 2
     assert "--resume takes every setting from the run's hyperparams.yaml; drop --seed" in capsys.readouterr().err
     assert main(["train", "--resume", str(tmp_path / "nothing")]) == 2
