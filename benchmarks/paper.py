@@ -109,6 +109,24 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
     return name
 
 
+def adopt_main_jobs(results: Path, runs: Path = Path("runs")) -> list[str]:
+    """File the runs of ``benchmarks.main_job`` (HGATSAC on a task's recipe, seeds S) as the laptop
+    grid's HGATSAC cells: they are the same runs (``sb3-hgat train --task T --seed S``)."""
+    adopted = []
+    for finished in sorted(runs.glob("main_job_*/seed*/wall_clock.json")):
+        folder = finished.parent
+        result = json.loads((folder / "evaluation.json").read_text())
+        seed = int(folder.name.removeprefix("seed"))
+        name = run_name("hgatsac", result["task"], result["n_agents"], seed)
+        minutes = json.loads(finished.read_text())["command_seconds"] / 60
+        result.update(algo="hgatsac", seed=seed, budget="laptop", minutes=minutes, adopted_from=str(folder))
+        path = results / "paper_runs" / "laptop" / f"{name}.json"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(result, indent=2))
+        adopted.append(name)
+    return adopted
+
+
 def grid(table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None) -> list[tuple]:
     if table == 3:
         return [("hgatsac", "line", 10, seed, budget, "curriculum") for seed in seeds]
@@ -161,6 +179,7 @@ def table_markdown(
                 paper_s = paper_s[0] if isinstance(paper_s, tuple) else paper_s
                 ours = (
                     f"{stat([100 * r['success_rate'] for r in found])} / {stat([r['mel'] for r in found])}"
+                    + (f" [{len(found)} of {len(seeds)} seeds]" if len(found) < len(seeds) else "")
                     if found
                     else "not run"
                 )
@@ -229,7 +248,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--aggregate-only", action="store_true", help="only rebuild the table from finished runs")
     parser.add_argument("--results", type=Path, default=RESULTS, help="where the run JSONs and tables go")
     parser.add_argument("--runs", type=Path, default=Path("runs"), help="where the runs' folders go")
+    parser.add_argument(
+        "--adopt-main-jobs", action="store_true", help="file benchmarks.main_job's runs as HGATSAC's laptop cells first"
+    )
     args = parser.parse_args(argv)
+    if args.adopt_main_jobs:
+        print(f"adopted {', '.join(adopt_main_jobs(args.results, args.runs)) or 'nothing'}")
     if not args.aggregate_only:
         done = finished_runs(args.budget, args.results)
         jobs = grid(args.table, args.methods, args.seeds, args.budget, args.tasks)
