@@ -46,13 +46,17 @@ def mean_std(values: list[float], scale: float = 1.0) -> str:
     return f"{array.mean():.1f} ± {array.std():.1f}" if array.size else "n/a"
 
 
-def row(summary: dict, ceiling: dict) -> tuple[str, bool | None]:
+def row(summary: dict, ceiling: dict, name: str) -> tuple[str, tuple[bool, bool] | None]:
+    from benchmarks.checkpoints import select
+
     runs = summary["runs"]
     key = (summary["task"], summary["n_agents"])
     s_values = [100 * r["success_rate"] for r in runs]
+    chosen = [select(Path("runs") / name / f"seed{r['seed']}") for r in runs]
+    chosen_s = [100 * c["success_rate"] for c in chosen]
     ceiling_s = 100 * ceiling["success_rate"]
     bar = target(*key, ceiling_s)
-    met = None if bar is None else bool(np.mean(s_values) >= bar)
+    met = None if bar is None else (bool(np.mean(s_values) >= bar), bool(np.mean(chosen_s) >= bar))
     paper_s, paper_mel = PAPER.get(key, (None, None))
     per_seed = " / ".join(f"{s:.0f}" for s in s_values)
     minutes = mean_std([r["command_minutes"] for r in runs])
@@ -61,11 +65,12 @@ def row(summary: dict, ceiling: dict) -> tuple[str, bool | None]:
         str(summary["n_agents"]),
         per_seed,
         f"**{mean_std(s_values)}**",
+        " / ".join(f"{v:.0f}" for v in chosen_s) + f": **{mean_std(chosen_s)}**",
         mean_std([r["mel"] for r in runs]),
         mean_std([r["mean_return"] for r in runs]),
         f"{ceiling_s:.0f} (MEL {ceiling['mel']:.1f})",
         "–" if paper_s is None else f"{paper_s:.1f}" + ("" if paper_mel is None else f" (MEL {paper_mel:.2f})"),
-        "–" if bar is None else f"≥ {bar:.1f}: {'yes' if met else 'no'}",
+        "–" if bar is None else f"≥ {bar:.1f}: " + " / ".join("yes" if m else "no" for m in met),
         f"{summary['timesteps'] / 1e6:.2f}M",
         minutes,
     ]
@@ -111,14 +116,20 @@ def main() -> None:
         "team that knows every position (`python -m envs.scripted`; pursuit: the chase heuristic), 100",
         "games seeded 10000+. Paper: MAHGAC in Li et al.'s Tables 1-2.",
         "",
-        "| task | N | S% per seed | S% mean ± std | MEL | return | ceiling S% | paper S% | target met? "
-        "| budget (agent-steps) | minutes per run |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "Two S% columns: the final model's, and that of the checkpoint `python -m benchmarks.checkpoints`",
+        "picks among the last five (one every 50 000 agent-steps) by S% on 50 *validation* games (seeds",
+        "20000+, apart from the test games), as SB3's `EvalCallback(best_model_save_path=...)` would: the",
+        "policies swing between evaluations, so the final model alone is a draw. MEL and return: final model.",
+        "Target met?: final / chosen.",
+        "",
+        "| task | N | S% per seed (final model) | S% mean ± std | S% of the chosen checkpoint, per seed: mean ± std "
+        "| MEL | return | ceiling S% | paper S% | target met? | budget (agent-steps) | minutes per run |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for summary in summaries:
+    for name, summary in zip(names, summaries):
         env_kwargs = summary["runs"][0].get("env_kwargs", {})
         top = ceiling(summary["task"], summary["n_agents"], episodes=100, **env_kwargs)
-        line, _ = row(summary, top)
+        line, _ = row(summary, top, name)
         lines.append(line)
     lines += ["", "Commands: " + "; ".join(f"`{s['command']}`" for s in summaries), ""]
     (RESULTS / "tasks.md").write_text("\n".join(lines))

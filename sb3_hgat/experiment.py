@@ -94,6 +94,7 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
     "pursuit": {"timesteps": 1_500_000},
 }
 EVAL_SEED = 10_000  # evaluation games are seeded apart from training games
+VALIDATION_SEED = 20_000  # games for choosing among checkpoints, apart from both
 
 
 class ConfigError(ValueError):
