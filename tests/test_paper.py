@@ -28,3 +28,31 @@ def test_table_3_is_the_curriculum_against_scratch(tmp_path):
     table = (tmp_path / "results" / "paper_table3_smoke.md").read_text()
     for row in ("curriculum, stage N = 5", "curriculum, stage N = 10", "from scratch N = 10, same budget"):
         assert row in table
+
+
+def test_the_checkpoint_chosen_on_validation_games_is_the_best_scoring_one_and_is_kept(tmp_path, monkeypatch):
+    import dataclasses
+
+    import yaml
+
+    import sb3_hgat.evaluation as evaluation
+    from benchmarks.checkpoints import select
+    from sb3_hgat.cli import main as sb3_hgat_main
+
+    tiny = {"n_envs": 2, "eval_episodes": 4, "algorithm": {"learning_starts": 100, "batch_size": 32}}
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(tiny))
+    out = tmp_path / "run"
+    argv = ["train", "--timesteps", "800", "--eval-freq", "400", "--hyperparams", str(tmp_path / "tiny.yaml")]
+    assert sb3_hgat_main([*argv, "--out", str(out), "--no-progress-bar"]) == 0
+    real = evaluation.evaluate
+
+    def scored_by_age(model, env, n_episodes=100, **kwargs):  # the older checkpoint validates better
+        result = real(model, env, n_episodes, **kwargs)
+        return dataclasses.replace(result, success_rate=0.9 if model.num_timesteps < 500 else 0.4)
+
+    monkeypatch.setattr(evaluation, "evaluate", scored_by_age)
+    chosen = select(out, last=2, episodes=4, test_episodes=4)
+    assert chosen["checkpoint"] == "model_396_steps.zip"
+    assert [v["timesteps"] for v in chosen["validation"]] == [396, 792]
+    monkeypatch.setattr(evaluation, "evaluate", None)  # a second call reads selection.json, evaluates nothing
+    assert select(out)["checkpoint"] == chosen["checkpoint"]
