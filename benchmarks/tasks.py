@@ -47,7 +47,7 @@ def mean_std(values: list[float], scale: float = 1.0) -> str:
 
 
 def row(summary: dict, ceiling: dict, name: str) -> tuple[str, tuple[bool, bool] | None]:
-    from benchmarks.checkpoints import select
+    from sb3_hgat.experiment import choose_checkpoint as select
 
     runs = summary["runs"]
     key = (summary["task"], summary["n_agents"])

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import json
+import shutil
 import time
 from pathlib import Path
 from typing import Any
@@ -299,6 +300,44 @@ def resume_model(out: Path, env: Any, verbose: int = 0) -> Any:
     return model
 
 
+def choose_checkpoint(folder: Path, last: int = 5, episodes: int = 50, test_episodes: int = 100) -> dict:
+    """The best of the run's ``last`` checkpoints by S% (return breaking ties) on ``episodes``
+    validation games (seeds VALIDATION_SEED+), copied to ``best_model.zip``, and its metrics on
+    ``test_episodes`` held-out games (EVAL_SEED+). The policies swing between evaluations, so
+    the final model alone is a draw; as SB3's ``EvalCallback(best_model_save_path=...)``, but
+    chosen on games the reported S% does not come from. Kept in ``selection.json``."""
+    cached = folder / "selection.json"
+    if cached.is_file():
+        return json.loads(cached.read_text())
+    from sb3_hgat import evaluation
+
+    latest_checkpoint(folder)  # a clear error without checkpoints
+    found = sorted((int(p.stem.split("_")[1]), p) for p in (folder / "checkpoints").glob("model_*_steps.zip"))
+    scores = []
+    for steps, path in found[-last:]:
+        model, _ = load_for_task(str(path), None, None, lambda config: make_eval_envs(config, episodes))
+        env = model.get_env()
+        env.seed(VALIDATION_SEED)
+        result = evaluation.evaluate(model, env, episodes)
+        scores.append((result.success_rate, result.mean_return, steps, path))
+    _, _, steps, path = max(scores)
+    model, _ = load_for_task(str(path), None, None, lambda config: make_eval_envs(config, test_episodes))
+    env = model.get_env()
+    env.seed(EVAL_SEED)
+    test = evaluation.evaluate(model, env, test_episodes)
+    selection = {
+        "checkpoint": path.name,
+        "timesteps": steps,
+        "validation": [{"timesteps": t, "success_rate": s, "mean_return": r} for s, r, t, _ in scores],
+        "validation_seed": VALIDATION_SEED,
+        "test_seed": EVAL_SEED,
+        **test.as_dict(),
+    }
+    shutil.copyfile(path, folder / "best_model.zip")
+    cached.write_text(json.dumps(selection, indent=2))
+    return selection
+
+
 def train_once(
     config: dict[str, Any],
     out: Path,
@@ -365,6 +404,10 @@ def train_once(
         "eval_seed": EVAL_SEED,
         "history": [{"timesteps": t, **r.as_dict()} for t, r in evaluator.history],
     }
+    (out / "selection.json").unlink(missing_ok=True)
+    if any((out / "checkpoints").glob("model_*_steps.zip")):
+        episodes = config["eval_episodes"]
+        summary["chosen_checkpoint"] = choose_checkpoint(out, episodes=min(50, episodes), test_episodes=episodes)
     (out / "evaluation.json").write_text(json.dumps(summary, indent=2))
     return model, result, summary
 

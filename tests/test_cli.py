@@ -45,6 +45,9 @@ def test_train_writes_every_artefact_and_its_hyperparams_reload(capsys, trained,
     assert any((trained / "tb").rglob("events.out.tfevents.*"))
     summary = json.loads((trained / "evaluation.json").read_text())
     assert summary["n_episodes"] == 4 and summary["task"] == "navigation" and len(summary["history"]) == 2
+    # the checkpoint chosen on validation games, tested on the held-out ones, beside the final model
+    assert (trained / "best_model.zip").is_file() and summary["chosen_checkpoint"]["validation_seed"] == 20_000
+    assert summary["chosen_checkpoint"]["checkpoint"] in ("model_396_steps.zip", "model_792_steps.zip")
     printed = capsys.readouterr().out
     assert "S% = " in printed
     # one line per evaluation, and SB3's statistics table only in TensorBoard (or with --verbose)

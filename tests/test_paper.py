@@ -36,8 +36,8 @@ def test_the_checkpoint_chosen_on_validation_games_is_the_best_scoring_one_and_i
     import yaml
 
     import sb3_hgat.evaluation as evaluation
-    from benchmarks.checkpoints import select
     from sb3_hgat.cli import main as sb3_hgat_main
+    from sb3_hgat.experiment import choose_checkpoint as select
 
     tiny = {"n_envs": 2, "eval_episodes": 4, "algorithm": {"learning_starts": 100, "batch_size": 32}}
     (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(tiny))
