@@ -274,18 +274,17 @@ class Checkpoints(CheckpointCallback):
         return keep
 
 
-def latest_checkpoint(out: Path) -> tuple[Path, int]:
-    """The last model checkpoint under ``out/checkpoints`` and its step count."""
-    found = [(int(p.stem.split("_")[1]), p) for p in (out / "checkpoints").glob("model_*_steps.zip")]
+def checkpoints(out: Path) -> list[tuple[int, Path]]:
+    """The run's model checkpoints under ``out/checkpoints``, (step count, file), oldest first."""
+    found = sorted((int(p.stem.split("_")[1]), p) for p in (out / "checkpoints").glob("model_*_steps.zip"))
     if not found:
-        raise ConfigError(f"no checkpoint under {out}/checkpoints to resume from")
-    steps, path = max(found)
-    return path, steps
+        raise ConfigError(f"no checkpoint under {out}/checkpoints")
+    return found
 
 
-def resume_model(out: Path, env: Any, verbose: int = 0) -> Any:
+def resume_model(out: Path, env: Any) -> Any:
     """The run under ``out`` as its last checkpoint left it: model, step count and replay buffer."""
-    path, steps = latest_checkpoint(out)
+    steps, path = checkpoints(out)[-1]
     model = load_model(str(path), env=env)
     buffer = out / "checkpoints" / f"model_replay_buffer_{steps}_steps.pkl"
     if buffer.is_file():
@@ -311,10 +310,8 @@ def choose_checkpoint(folder: Path, last: int = 5, episodes: int = 50, test_epis
         return json.loads(cached.read_text())
     from sb3_hgat import evaluation
 
-    latest_checkpoint(folder)  # a clear error without checkpoints
-    found = sorted((int(p.stem.split("_")[1]), p) for p in (folder / "checkpoints").glob("model_*_steps.zip"))
     scores = []
-    for steps, path in found[-last:]:
+    for steps, path in checkpoints(folder)[-last:]:
         model, _ = load_for_task(str(path), None, None, lambda config: make_eval_envs(config, episodes))
         env = model.get_env()
         env.seed(VALIDATION_SEED)
