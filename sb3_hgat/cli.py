@@ -99,7 +99,7 @@ def cmd_curriculum(args: argparse.Namespace) -> None:
     curriculum(
         config,
         stages,
-        args.timesteps_per_stage,
+        args.timesteps_per_stage or config["timesteps"] // len(stages),
         Path(args.out),
         args.threshold,
         not args.no_progress_bar,
@@ -196,7 +196,9 @@ def build_parser() -> argparse.ArgumentParser:
     curriculum.add_argument("--algo", help=f"{algos} (default {d['algo']})")
     curriculum.add_argument("--stages", default="5,10", help="team sizes, comma separated")
     curriculum.add_argument("--threshold", type=float, default=0.85, help="success rate that ends a stage")
-    curriculum.add_argument("--timesteps-per-stage", type=int, default=300_000, help="budget of each stage")
+    curriculum.add_argument(
+        "--timesteps-per-stage", type=int, help="budget of each stage (default: the task's budget split over the stages)"
+    )
     curriculum.add_argument("--eval-episodes", type=int, default=100, help="episodes per evaluation")
     curriculum.add_argument("--eval-freq", type=int, help=f"agent-steps between evaluations (default {d['eval_freq']})")
     curriculum.add_argument("--seed", type=int, help="seed")
