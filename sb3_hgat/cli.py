@@ -197,7 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
     curriculum.add_argument("--stages", default="5,10", help="team sizes, comma separated")
     curriculum.add_argument("--threshold", type=float, default=0.85, help="success rate that ends a stage")
     curriculum.add_argument(
-        "--timesteps-per-stage", type=int, help="budget of each stage (default: the task's budget split over the stages)"
+        "--timesteps-per-stage", type=int, help="budget of each stage (default: the task's budget over the stages)"
     )
     curriculum.add_argument("--eval-episodes", type=int, default=100, help="episodes per evaluation")
     curriculum.add_argument("--eval-freq", type=int, help=f"agent-steps between evaluations (default {d['eval_freq']})")
