@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.stats import mean_std
+
 RESULTS = Path(__file__).parent / "results"
 # (task, change, runs folder, settings file): rows of one task compare against its first
 ROWS = [
@@ -50,12 +52,6 @@ def evaluate_runs(name: str, episodes: int) -> list[dict]:
     return rows
 
 
-def stat(values: list[float], scale: float = 1.0) -> str:
-    array = scale * np.array(values, dtype=float)
-    array = array[np.isfinite(array)]
-    return f"{array.mean():.1f} ± {array.std():.1f}" if array.size else "n/a"
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=100)
@@ -84,12 +80,12 @@ def main() -> None:
             f"`{settings}`" if settings != "defaults" else "defaults",
             ", ".join(str(run["seed"]) for run in runs),
             " / ".join(f"{100 * run['success_rate']:.0f}" for run in runs),
-            f"**{stat([run['success_rate'] for run in runs], 100)}**",
-            stat(within["0.1"], 100),
-            stat(within["0.2"], 100),
-            stat([run["mean_return"] for run in runs]),
+            f"**{mean_std([run['success_rate'] for run in runs], 100)}**",
+            mean_std(within["0.1"], 100),
+            mean_std(within["0.2"], 100),
+            mean_std([run["mean_return"] for run in runs]),
             f"{runs[0]['timesteps']:,}",
-            stat([run["minutes"] for run in runs]),
+            mean_std([run["minutes"] for run in runs]),
         ]
         lines.append("| " + " | ".join(cells) + " |")
         print(lines[-1], flush=True)

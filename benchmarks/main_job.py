@@ -22,8 +22,9 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-import numpy as np
 import yaml
+
+from benchmarks.stats import mean_std
 
 RESULTS = Path(__file__).parent / "results"
 
@@ -56,8 +57,7 @@ def summarise(runs: Path, task: str | None, hyperparams: str | None) -> dict:
         per_seed.append({"seed": seed, "command_minutes": round(wall / 60, 2), "env_kwargs": env_kwargs, **evaluation})
 
     def stat(key: str, scale: float = 1.0) -> str:
-        values = scale * np.array([run[key] for run in per_seed], dtype=float)
-        return f"{values.mean():.2f} ± {values.std():.2f}"
+        return mean_std([run[key] for run in per_seed], scale, digits=2)
 
     return {
         "command": " ".join(train_command(task, 0, hyperparams)).replace("--seed 0", "--seed S"),

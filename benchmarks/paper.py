@@ -29,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.stats import mean_std
+
 RESULTS = Path(__file__).parent / "results"
 METHODS = ("maddpg", "g2anet", "dgn", "maac", "hgatsac", "sac", "ppo")
 NAMES = {"maddpg": "MADDPG", "g2anet": "G2ANet", "dgn": "DGN", "maac": "MAAC", "hgatsac": "HGATSAC (MAHGAC)"}
@@ -134,11 +136,6 @@ def grid(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
     return [(algo, task, n, seed, budget, "train") for task, n in cells for algo in methods for seed in seeds]
 
 
-def stat(values: list[float]) -> str:
-    array = np.array([v for v in values if np.isfinite(v)], dtype=float)
-    return f"{array.mean():.1f} ± {array.std():.1f}" if array.size else "n/a"
-
-
 def finished_runs(budget: str, results: Path = RESULTS) -> dict[str, dict]:
     folder = results / "paper_runs" / budget
     return {p.stem: json.loads(p.read_text()) for p in folder.glob("*.json")} if folder.is_dir() else {}
@@ -160,8 +157,8 @@ def table_markdown(
             ("curriculum, stage N = 10", [d["stages"][-1] for d in done], PAPER_TABLE3["stage-10"]),
             ("from scratch N = 10, same budget", [d["scratch"] for d in done], PAPER_TABLE3["scratch"]),
         ):
-            s = stat([100 * r["success_rate"] for r in rows])
-            lines.append(f"| {label} | {s} | {stat([r['mel'] for r in rows])} | {paper[0]:.1f} | {paper[1]:.2f} |")
+            s = mean_std([100 * r["success_rate"] for r in rows])
+            lines.append(f"| {label} | {s} | {mean_std([r['mel'] for r in rows])} | {paper[0]:.1f} | {paper[1]:.2f} |")
         minutes = [c["minutes"] for c in cells if c]
     else:
         cells = [cell for cell in TABLE_CELLS[table] if tasks is None or cell[0] in tasks]
@@ -178,7 +175,7 @@ def table_markdown(
                 paper_s = paper.get(algo, [None] * 4)[column]
                 paper_s = paper_s[0] if isinstance(paper_s, tuple) else paper_s
                 ours = (
-                    f"{stat([100 * r['success_rate'] for r in found])} / {stat([r['mel'] for r in found])}"
+                    f"{mean_std([100 * r['success_rate'] for r in found])} / {mean_std([r['mel'] for r in found])}"
                     + (f" [{len(found)} of {len(seeds)} seeds]" if len(found) < len(seeds) else "")
                     if found
                     else "not run"

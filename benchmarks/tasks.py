@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.stats import mean_std
+
 RESULTS = Path(__file__).parent / "results"
 
 # MAHGAC's S% and MEL in the paper (Table 1; navigation N = 7 from Table 2, which gives no MEL)
@@ -38,12 +40,6 @@ def target(task: str, n_agents: int, ceiling_s: float) -> float | None:
     if (task, n_agents) == ("navigation", 7):
         return 0.7 * ceiling_s
     return TARGETS.get((task, n_agents))
-
-
-def mean_std(values: list[float], scale: float = 1.0) -> str:
-    array = scale * np.array(values, dtype=float)
-    array = array[np.isfinite(array)]
-    return f"{array.mean():.1f} ± {array.std():.1f}" if array.size else "n/a"
 
 
 def row(summary: dict, ceiling: dict, name: str) -> tuple[str, tuple[bool, bool] | None]:
