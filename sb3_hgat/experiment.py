@@ -310,18 +310,21 @@ def choose_checkpoint(folder: Path, last: int = 5, episodes: int = 50, test_epis
         return json.loads(cached.read_text())
     from sb3_hgat import evaluation
 
+    found = checkpoints(folder)[-last:]
+    config = model_config(load_model(str(found[-1][1])), None, None)
+
+    def play(path: Path, env: Any, seed: int, n_episodes: int) -> Any:
+        model = load_model(str(path), env=env)
+        env.seed(seed)  # loading re-seeded it with the training seed
+        return evaluation.evaluate(model, env, n_episodes)
+
+    validation = make_eval_envs(config, episodes, VALIDATION_SEED)  # one env for every checkpoint
     scores = []
-    for steps, path in checkpoints(folder)[-last:]:
-        model, _ = load_for_task(str(path), None, None, lambda config: make_eval_envs(config, episodes))
-        env = model.get_env()
-        env.seed(VALIDATION_SEED)
-        result = evaluation.evaluate(model, env, episodes)
+    for steps, path in found:
+        result = play(path, validation, VALIDATION_SEED, episodes)
         scores.append((result.success_rate, result.mean_return, steps, path))
     _, _, steps, path = max(scores)
-    model, _ = load_for_task(str(path), None, None, lambda config: make_eval_envs(config, test_episodes))
-    env = model.get_env()
-    env.seed(EVAL_SEED)
-    test = evaluation.evaluate(model, env, test_episodes)
+    test = play(path, make_eval_envs(config, test_episodes), EVAL_SEED, test_episodes)
     selection = {
         "checkpoint": path.name,
         "timesteps": steps,

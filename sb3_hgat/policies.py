@@ -83,6 +83,12 @@ class TeamAttention(nn.Module):
         self.query = StackedLinear(n_critics, dim, dim)
         self.key_value = StackedLinear(n_critics, dim, 2 * dim)
 
+    @staticmethod
+    def heard(n: int, mask: torch.Tensor | None, device: torch.device) -> torch.Tensor:
+        """Whom each agent i hears, (N_i, N_j) or (B, N_i, N_j): its teammates j != i, within ``mask``."""
+        teammates = ~torch.eye(n, dtype=torch.bool, device=device)
+        return teammates if mask is None else teammates & mask
+
     def project(self, codes: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """codes (K, B, N, C) -> queries, keys and values, each (K, B, N, H, d)."""
         k, batch, n, _ = codes.shape
@@ -98,11 +104,9 @@ class TeamAttention(nn.Module):
         itself); an agent that hears nobody gathers zeros."""
         n = codes.shape[2]
         query, keys, values = self.project(codes)
-        teammates = ~torch.eye(n, dtype=torch.bool, device=codes.device)  # (N_i, N_j): j != i
-        if mask is not None:
-            # the fused kernel gives NaN where a row hears nobody; the elementwise form gives zeros
-            teammates = teammates & mask
-        elif n >= self.fused_min_agents:
+        teammates = self.heard(n, mask, codes.device)
+        # the fused kernel gives NaN where a row hears nobody (a mask); the elementwise form gives zeros
+        if mask is None and n >= self.fused_min_agents:
             heads_first = [t.flatten(0, 1).transpose(1, 2) for t in (query, keys, values)]  # (K B, H, N, d)
             out = nn.functional.scaled_dot_product_attention(*heads_first, attn_mask=teammates)
             return out.transpose(1, 2).reshape(codes.shape)
@@ -131,9 +135,7 @@ class TwoStageAttention(TeamAttention):
         logits = self.gate(pairs.view(k, batch * n * n, 2 * c)).view(k, batch, n, n, 2)
         gate = nn.functional.gumbel_softmax(logits, tau=self.temperature, hard=True)[..., 1]  # (K, B, N_i, N_j)
         query, keys, values = self.project(codes)
-        teammates = ~torch.eye(n, dtype=torch.bool, device=codes.device)
-        if mask is not None:
-            teammates = teammates & mask
+        teammates = self.heard(n, mask, codes.device)
         out, _ = masked_attention(query, keys.unsqueeze(2), values.unsqueeze(2), teammates.to(codes.dtype), gate)
         return out
 
