@@ -5,10 +5,11 @@
 
 Table 1: every method on navigation 3, line 5, polygon 4 and pursuit 4. Table 2: navigation at 3,
 7, 11 and 15 agents. Table 3: HGATSAC's line 5 -> 10 curriculum against training 10 from scratch
-on the same total budget. Each cell is ``sb3_hgat.experiment``'s run (the task's recipe, the
+on the same total budget (two cells per seed). Each cell is ``sb3_hgat.experiment``'s run (the task's recipe, the
 method's defaults) with the budget's overrides; two run at a time on two cores, one torch thread
 each. Every finished run is a JSON under ``benchmarks/results/paper_runs/<budget>/``, so a killed
-grid resumes where it stopped. Output: ``paper_table<T>.md`` (S% and MEL, mean ± std over seeds,
+grid resumes where it stopped, and a run killed mid-way (a session's end) goes on from its last
+checkpoint with its replay buffer: a grid longer than a session is several sessions of it. Output: ``paper_table<T>.md`` (S% and MEL, mean ± std over seeds,
 the paper's figure beside each, the ceiling as a row) and ``paper_table<T>.png`` (S% and return
 against agent-steps, a panel per task).
 
@@ -60,7 +61,8 @@ PAPER_TABLE3 = {"scratch": (87.62, 21.82), "stage-5": (91.33, 7.11), "stage-10":
 def budget_overrides(budget: str, algo: str, n_agents: int, task_budget: int) -> dict[str, Any]:
     """What a budget changes in a run's settings."""
     if budget == "smoke":
-        algorithm = {"n_steps": 32, "batch_size": 64} if algo == "ppo" else {"learning_starts": 100, "batch_size": 64}
+        off_policy = {"learning_starts": 100, "batch_size": 64, "buffer_size": 10_000}
+        algorithm = {"n_steps": 32, "batch_size": 64} if algo == "ppo" else off_policy
         return {"timesteps": 600, "n_envs": 2, "eval_episodes": 4, "eval_freq": 300, "algorithm": algorithm}
     if budget == "laptop":
         return {"timesteps": task_budget}
@@ -86,7 +88,10 @@ def job_name(job: tuple) -> str:
 
 
 def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, runs: Path = Path("runs")) -> str:
-    """One grid cell, in its own process with one torch thread: train, evaluate, write its JSON."""
+    """One grid cell, in its own process with one torch thread: train, evaluate, write its JSON.
+
+    A cell killed mid-way (a session's end) goes on from its last checkpoint, replay buffer
+    included, when the grid is started again."""
     import torch
 
     from sb3_hgat.experiment import curriculum, train_once
@@ -95,20 +100,36 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
     torch.set_num_threads(1)
     name = job_name(job)
     out = runs / "paper" / budget / name
-    start = time.perf_counter()
+    out.mkdir(parents=True, exist_ok=True)
+    with (out / "attempts.jsonl").open("a") as attempts:
+        attempts.write(json.dumps({"start": time.time()}) + "\n")
     config = cell_config(algo, task, n_agents, seed, budget)
-    if kind == "curriculum":  # Table 3: 5 then 10 agents, half the budget each, against 10 from scratch
+    config["save_replay_buffer"] = True  # what a resumed cell needs to go on unchanged
+    if kind == "curriculum":  # Table 3: 5 then 10 agents, half the budget each
         stages = [5, n_agents]
-        report = curriculum(config, stages, config["timesteps"] // 2, out, None, progress_bar=False)
+        report = curriculum(
+            config, stages, config["timesteps"] // 2, out, None, progress_bar=False, compare=False, resume=True
+        )
         result: dict[str, Any] = {"curriculum": report}
     else:
-        _, _, result = train_once(config, out, progress_bar=False)
-    minutes = (time.perf_counter() - start) / 60
-    result.update(algo=algo, task=task, n_agents=n_agents, seed=seed, budget=budget, minutes=minutes)
+        killed = any((out / "checkpoints").glob("model_*_steps.zip"))
+        _, _, result = train_once(config, out, progress_bar=False, resume=killed)
+    result.update(algo=algo, task=task, n_agents=n_agents, seed=seed, budget=budget, minutes=kept_minutes(out))
     path = results / "paper_runs" / budget / f"{name}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=2))
     return name
+
+
+def kept_minutes(out: Path) -> float:
+    """Wall-clock of the work a cell kept, over its attempts: a killed attempt counts up to its
+    last checkpoint (what came after was lost and done again), the last one up to now."""
+    starts = [json.loads(line)["start"] for line in (out / "attempts.jsonl").read_text().splitlines()]
+    saved = sorted(p.stat().st_mtime for p in out.rglob("model_*_steps.zip"))
+    seconds = time.time() - starts[-1]
+    for start, next_start in zip(starts, starts[1:]):
+        seconds += max([t - start for t in saved if start < t < next_start], default=0.0)
+    return seconds / 60
 
 
 def adopt_main_jobs(results: Path, runs: Path = Path("runs")) -> list[str]:
@@ -130,8 +151,8 @@ def adopt_main_jobs(results: Path, runs: Path = Path("runs")) -> list[str]:
 
 
 def grid(table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None) -> list[tuple]:
-    if table == 3:
-        return [("hgatsac", "line", 10, seed, budget, "curriculum") for seed in seeds]
+    if table == 3:  # the curriculum and the from-scratch run on its total budget, two separate cells
+        return [("hgatsac", "line", 10, seed, budget, kind) for seed in seeds for kind in ("curriculum", "train")]
     cells = [cell for cell in TABLE_CELLS[table] if tasks is None or cell[0] in tasks]
     return [(algo, task, n, seed, budget, "train") for task, n in cells for algo in methods for seed in seeds]
 
@@ -149,17 +170,21 @@ def table_markdown(
     runs = finished_runs(budget, results)
     lines = [f"# Table {table}, reproduced ({budget} budget)", ""]
     if table == 3:
-        cells = [runs.get(run_name("hgatsac", "line", 10, s) + "-curriculum") for s in seeds]
-        done = [c["curriculum"] for c in cells if c]
-        lines += ["| | S% | MEL | paper S% | paper MEL |", "|---|---|---|---|---|"]
+        curricula = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s) + "-curriculum"))]
+        scratch = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s)))]
+        done = [c["curriculum"] for c in curricula]
+        lines += ["| | S% | MEL | seeds | paper S% | paper MEL |", "|---|---|---|---|---|---|"]
         for label, rows, paper in (
             ("curriculum, stage N = 5", [d["stages"][0] for d in done], PAPER_TABLE3["stage-5"]),
             ("curriculum, stage N = 10", [d["stages"][-1] for d in done], PAPER_TABLE3["stage-10"]),
-            ("from scratch N = 10, same budget", [d["scratch"] for d in done], PAPER_TABLE3["scratch"]),
+            ("from scratch N = 10, same budget", scratch, PAPER_TABLE3["scratch"]),
         ):
             s = mean_std([100 * r["success_rate"] for r in rows])
-            lines.append(f"| {label} | {s} | {mean_std([r['mel'] for r in rows])} | {paper[0]:.1f} | {paper[1]:.2f} |")
-        minutes = [c["minutes"] for c in cells if c]
+            mel = mean_std([r["mel"] for r in rows])
+            lines.append(f"| {label} | {s} | {mel} | {len(rows)} | {paper[0]:.1f} | {paper[1]:.2f} |")
+        budgets = sorted({sum(r["timesteps"] for r in d["stages"]) for d in done} | {r["timesteps"] for r in scratch})
+        lines += ["", f"Agent-steps per run (curriculum: both stages together): {', '.join(map(str, budgets))}."]
+        minutes = [c["minutes"] for c in curricula + scratch]
     else:
         cells = [cell for cell in TABLE_CELLS[table] if tasks is None or cell[0] in tasks]
         lines.append("| method | " + " | ".join(f"{t} N = {n}: S% / MEL (paper S%)" for t, n in cells) + " |")

@@ -359,7 +359,8 @@ def train_once(
     log = out / "evaluations.jsonl"
     if resume:
         model = resume_model(out, env)
-        kept = [line for line in log.read_text().splitlines() if json.loads(line)["timesteps"] <= model.num_timesteps]
+        logged = log.read_text().splitlines() if log.is_file() else []  # none if killed at the first evaluation
+        kept = [line for line in logged if json.loads(line)["timesteps"] <= model.num_timesteps]
         log.write_text("".join(line + "\n" for line in kept))
     else:
         log.unlink(missing_ok=True)
@@ -429,26 +430,39 @@ def curriculum(
     progress_bar: bool,
     verbose: int = 0,
     on_stage: Any = None,
+    compare: bool = True,
+    resume: bool = False,
 ) -> dict[str, Any]:
     """Train stage by stage over growing teams, the weights carried over (a stage ends at its budget
-    or at ``threshold`` S%), then spend the whole budget from scratch on the last team size: the
-    comparison. ``on_stage(name, result)`` hears each result. Writes and returns curriculum.json."""
+    or at ``threshold`` S%), then, with ``compare``, spend the whole budget from scratch on the
+    last team size. ``on_stage(name, result)`` hears each result. With ``resume``, finished stages
+    are kept and a killed one goes on from its last checkpoint. Writes and returns curriculum.json."""
     if len(stages) < 2:
         raise ConfigError("a curriculum needs at least two team sizes, like 5,10")
     model, rows = None, []
     for n in stages:
         stage = dict(config, n_agents=n, timesteps=timesteps_per_stage)
-        if model is not None:
-            model = carry_over(model, make_envs(stage, seed=stage["seed"]), out / "carry.zip")
-        model, result, summary = train_once(stage, out / f"stage-{n}", progress_bar, model, threshold, verbose)
-        rows.append({"stage": n, **result.as_dict(), "timesteps": summary["timesteps"]})
+        folder = out / f"stage-{n}"
+        if resume and (folder / "evaluation.json").is_file():  # finished before the kill
+            summary = json.loads((folder / "evaluation.json").read_text())
+            model = load_model(str(folder / "model.zip"), env=make_envs(stage, seed=stage["seed"]))
+        else:
+            killed = resume and any((folder / "checkpoints").glob("model_*_steps.zip"))
+            if model is not None and not killed:
+                model = carry_over(model, make_envs(stage, seed=stage["seed"]), out / "carry.zip")
+            model, result, summary = train_once(
+                stage, folder, progress_bar, None if killed else model, threshold, verbose, resume=killed
+            )
+            if on_stage:
+                on_stage(f"stage N={n}", result)
+        rows.append({"stage": n, **{k: v for k, v in summary.items() if k != "history"}})
+    report: dict[str, Any] = {"stages": rows}
+    if compare:
+        scratch_config = dict(config, n_agents=stages[-1], timesteps=sum(r["timesteps"] for r in rows))
+        _, scratch, _ = train_once(scratch_config, out / f"scratch-{stages[-1]}", progress_bar, verbose=verbose)
         if on_stage:
-            on_stage(f"stage N={n}", result)
-    scratch_config = dict(config, n_agents=stages[-1], timesteps=sum(r["timesteps"] for r in rows))
-    _, scratch, _ = train_once(scratch_config, out / f"scratch-{stages[-1]}", progress_bar, verbose=verbose)
-    if on_stage:
-        on_stage(f"from scratch N={stages[-1]}, same {scratch_config['timesteps']} agent-steps", scratch)
-    report = {"stages": rows, "scratch": {"n_agents": stages[-1], **scratch.as_dict()}}
+            on_stage(f"from scratch N={stages[-1]}, same {scratch_config['timesteps']} agent-steps", scratch)
+        report["scratch"] = {"n_agents": stages[-1], **scratch.as_dict()}
     (out / "curriculum.json").write_text(json.dumps(report, indent=2))
     return report
 

@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from benchmarks.paper import main
 
 
@@ -56,3 +58,68 @@ def test_the_checkpoint_chosen_on_validation_games_is_the_best_scoring_one_and_i
     assert [v["timesteps"] for v in chosen["validation"]] == [396, 792]
     monkeypatch.setattr(evaluation, "evaluate", None)  # a second call reads selection.json, evaluates nothing
     assert select(out)["checkpoint"] == chosen["checkpoint"]
+
+
+def killed_at_evaluation(monkeypatch, kill_at: int) -> None:
+    """Make the run raise KeyboardInterrupt (a session's end) when it starts evaluation ``kill_at``
+    (counted from 1, over every run of the process)."""
+    from sb3_hgat.evaluation import TeamEvalCallback
+
+    evaluate, calls = TeamEvalCallback._on_event, []
+
+    def killed(self):
+        calls.append(1)
+        if len(calls) == kill_at:
+            raise KeyboardInterrupt
+        return evaluate(self)
+
+    monkeypatch.setattr(TeamEvalCallback, "_on_event", killed)
+
+
+@pytest.fixture
+def budget_900(monkeypatch):
+    """The smoke budget with 900 agent-steps: evaluations (and checkpoints) at 300 and 600 before the end."""
+    import benchmarks.paper as paper
+
+    smoke = paper.budget_overrides
+    monkeypatch.setattr(paper, "budget_overrides", lambda *args: {**smoke(*args), "timesteps": 900})
+
+
+def test_a_cell_killed_mid_run_goes_on_from_its_checkpoint_to_the_same_budget(tmp_path, monkeypatch, budget_900):
+    from benchmarks.paper import run_cell
+    from sb3_hgat import HGATSAC
+
+    job = ("hgatsac", "navigation", 3, 0, "smoke", "train")
+    run_cell(job, tmp_path / "unbroken", tmp_path / "unbroken")
+    with monkeypatch.context() as kill:
+        killed_at_evaluation(kill, kill_at=2)
+        with pytest.raises(KeyboardInterrupt):
+            run_cell(job, tmp_path / "results", tmp_path)
+    out = tmp_path / "paper" / "smoke" / "hgatsac-navigation3-seed0"
+    assert sorted(p.name for p in (out / "checkpoints").glob("*.zip")) == ["model_300_steps.zip", "model_600_steps.zip"]
+    assert not (tmp_path / "results" / "paper_runs").exists()  # nothing filed for the killed run
+    run_cell(job, tmp_path / "results", tmp_path)
+    name = "paper_runs/smoke/hgatsac-navigation3-seed0.json"
+    run, unbroken = (json.loads((tmp_path / folder / name).read_text()) for folder in ("results", "unbroken"))
+    assert run["timesteps"] == HGATSAC.load(out / "model.zip").num_timesteps == unbroken["timesteps"] == 900
+    assert [h["timesteps"] for h in run["history"]] == [h["timesteps"] for h in unbroken["history"]]
+    assert len((out / "attempts.jsonl").read_text().splitlines()) == 2 and run["minutes"] > 0
+
+
+def test_a_curriculum_killed_in_its_second_stage_keeps_the_first(tmp_path, monkeypatch, budget_900):
+    from benchmarks.paper import run_cell
+
+    job = ("hgatsac", "line", 10, 0, "smoke", "curriculum")
+    with monkeypatch.context() as kill:
+        killed_at_evaluation(kill, kill_at=2)  # each stage of 450 agent-steps evaluates at 300
+        with pytest.raises(KeyboardInterrupt):
+            run_cell(job, tmp_path / "results", tmp_path)
+    out = tmp_path / "paper" / "smoke" / "hgatsac-line10-seed0-curriculum"
+    first = (out / "stage-5" / "evaluation.json").stat().st_mtime
+    assert [p.name for p in (out / "stage-10" / "checkpoints").glob("*.zip")] == ["model_300_steps.zip"]
+    run_cell(job, tmp_path / "results", tmp_path)
+    assert (out / "stage-5" / "evaluation.json").stat().st_mtime == first  # not trained again
+    report = json.loads((tmp_path / "results" / "paper_runs" / "smoke" / f"{out.name}.json").read_text())
+    # 450 agent-steps in whole VecEnv steps: 45 of 10 agent-steps, then 23 of 20, as an unbroken run
+    assert [(s["stage"], s["timesteps"]) for s in report["curriculum"]["stages"]] == [(5, 450), (10, 460)]
+    assert "scratch" not in report["curriculum"]  # Table 3's from-scratch run is a cell of its own
