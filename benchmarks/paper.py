@@ -5,13 +5,14 @@
 
 Table 1: every method on navigation 3, line 5, polygon 4 and pursuit 4. Table 2: navigation at 3,
 7, 11 and 15 agents. Table 3: HGATSAC's line 5 -> 10 curriculum against training 10 from scratch
-on the same total budget (two cells per seed). Each cell is ``sb3_hgat.experiment``'s run (the task's recipe, the
-method's defaults) with the budget's overrides; two run at a time on two cores, one torch thread
-each. Every finished run is a JSON under ``benchmarks/results/paper_runs/<budget>/``, so a killed
-grid resumes where it stopped, and a run killed mid-way (a session's end) goes on from its last
-checkpoint with its replay buffer: a grid longer than a session is several sessions of it. Output: ``paper_table<T>.md`` (S% and MEL, mean ± std over seeds,
-the paper's figure beside each, the ceiling as a row) and ``paper_table<T>.png`` (S% and return
-against agent-steps, a panel per task).
+on the same total budget (two cells per seed). Each cell is ``sb3_hgat.experiment``'s run (the
+task's recipe, the method's defaults) with the budget's overrides; two run at a time on two
+cores, one torch thread each. Every finished run is a JSON under
+``benchmarks/results/paper_runs/<budget>/``, so a killed grid resumes where it stopped, and a run
+killed mid-way (a session's end) goes on from its last checkpoint with its replay buffer: a grid
+longer than a session takes several sessions. Output: ``paper_table<T>.md`` (S% and MEL,
+mean ± std over seeds, the paper's figure beside each, the ceiling as a row) and
+``paper_table<T>.png`` (S% and return against agent-steps, a panel per task).
 
 Budgets: ``smoke`` checks the plumbing in minutes (its numbers mean nothing); ``laptop`` is each
 task's own budget (``sb3-hgat train``'s, 0.45-2M agent-steps, 10-60 minutes a run on a 2-core CPU:
