@@ -172,7 +172,26 @@ def algorithm_kwargs(config: dict[str, Any]) -> dict[str, Any]:
             raise ConfigError(f"extractor {extractor!r} is unknown; known: {', '.join(classes)}")
         policy_kwargs["features_extractor_class"] = classes[extractor]
     kwargs["policy_kwargs"] = policy_kwargs
+    if isinstance(kwargs.get("learning_rate"), str):
+        kwargs["learning_rate"] = learning_rate(kwargs["learning_rate"])
     return kwargs
+
+
+def learning_rate(spec: str) -> Any:
+    """A learning rate given as text: a number (YAML reads ``1e-3`` as a string), or RL Zoo's
+    ``lin_<value>``, falling linearly from ``value`` to 0 over the run, so that the last updates
+    only fine-tune (the policies otherwise swing until the end)."""
+    from stable_baselines3.common.utils import LinearSchedule
+
+    try:
+        value = float(spec.removeprefix("lin_"))
+    except ValueError:
+        value = -1.0
+    if value <= 0:
+        raise ConfigError(
+            f"learning_rate {spec!r}: give a positive number, or lin_<number> (like lin_1e-3) to decay it to 0"
+        )
+    return LinearSchedule(value, 0.0, 1.0) if spec.startswith("lin_") else value
 
 
 def make_envs(config: dict[str, Any], n_envs: int | None = None, seed: int = 0):

@@ -263,3 +263,24 @@ def test_a_killed_run_resumes_from_its_last_checkpoint_with_its_replay_buffer(tm
     assert main(["train", "--resume", str(out), "--seed", "3"]) == 2
     assert "--resume takes every setting from the run's hyperparams.yaml; drop --seed" in capsys.readouterr().err
     assert main(["train", "--resume", str(tmp_path / "nothing")]) == 2
+
+
+def test_a_learning_rate_of_lin_decays_to_zero_over_the_run_and_bad_text_is_one_clear_line(tmp_path, capsys):
+    settings = {**TINY, "algorithm": {**TINY["algorithm"], "learning_rate": "lin_2e-3"}}
+    (tmp_path / "lin.yaml").write_text(yaml.safe_dump(settings))
+    out = tmp_path / "run"
+    argv = ["train", "--timesteps", "600", "--hyperparams", str(tmp_path / "lin.yaml"), "--no-progress-bar"]
+    assert main([*argv, "--out", str(out)]) == 0
+    model = HGATSAC.load(out / "model.zip")
+    assert model.lr_schedule(1.0) == 2e-3 and model.lr_schedule(0.25) == pytest.approx(5e-4)
+    # the last update ran at the rate of its progress, the end of the schedule
+    assert model.actor.optimizer.param_groups[0]["lr"] < 2e-4
+    settings["algorithm"]["learning_rate"] = "1e-3"  # YAML reads 1e-3 as text: it is the number
+    (tmp_path / "text.yaml").write_text(yaml.safe_dump(settings))
+    assert main(["train", "--timesteps", "300", "--hyperparams", str(tmp_path / "text.yaml"), "--out", str(out)]) == 0
+    assert HGATSAC.load(out / "model.zip").lr_schedule(0.5) == 1e-3
+    settings["algorithm"]["learning_rate"] = "fast"
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(settings))
+    capsys.readouterr()
+    assert main(["train", "--timesteps", "300", "--hyperparams", str(tmp_path / "bad.yaml")]) == 2
+    assert "learning_rate 'fast': give a positive number, or lin_<number>" in capsys.readouterr().err

@@ -1,0 +1,4 @@
+# The learning rate falling linearly from 1e-3 to 0 over the run (RL Zoo's lin_1e-3), against the
+# constant 1e-3: do the policies stop swinging at the end? The task's recipe otherwise
+algorithm:
+  learning_rate: lin_1e-3
