@@ -6,6 +6,10 @@ Reward (paper, section 5.1): +10 to a pursuer for each prey it touches at a step
 obstacle it touches.
 Success: each prey caught (touched by a pursuer) at least once; the episode ends when the last one
 is. (MPE2's own ``terminate_on_success`` asks for all prey touched at the same step.)
+Optional shaping (``shaping=c``, off by default): the catch reward is sparse, so each pursuer may
+also get c (gamma Phi(s') - Phi(s)), Phi = minus the distance from each uncaught prey to its
+nearest pursuer, summed. Potential-based (Ng et al., 1999), it leaves the optimal policies as they
+are; ``shaping_gamma`` must be the learner's discount (0.95 by default, HGATSAC's).
 The prey are not controlled: they act through an opponent policy, :class:`ScriptedEscape` by
 default (flee the nearest pursuers, stay inside the arena). The prey keep MPE2's top speed (1.3,
 pursuers 1.0) but, by default, a lower acceleration than MPE2's (``prey_accel`` 1.5 instead of 4.0;
@@ -49,10 +53,18 @@ class PursuitEnv(MPEGraphEnv):
         max_cycles: int = 25,
         prey_speed: float = DEFAULT_PREY_SPEED,
         prey_accel: float = DEFAULT_PREY_ACCEL,
+        shaping: float = 0.0,
+        shaping_gamma: float = 0.95,
         **kwargs: Any,
     ):
         if prey_speed <= 0 or prey_accel <= 0:
             raise ValueError(f"prey_speed and prey_accel must be positive, got {prey_speed} and {prey_accel}")
+        if shaping < 0 or not 0 < shaping_gamma <= 1:
+            raise ValueError(
+                f"shaping must be >= 0 and shaping_gamma in (0, 1] (the learner's gamma), "
+                f"got {shaping} and {shaping_gamma}"
+            )
+        self.shaping, self.shaping_gamma = shaping, shaping_gamma
         raw = simple_tag_v3.raw_env(
             num_good=N_PREY,
             num_adversaries=n_agents,
@@ -83,6 +95,7 @@ class PursuitEnv(MPEGraphEnv):
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         observations, infos = super().reset(seed=seed, options=options)
         self.caught[:] = False  # a prey touched at the start has not been caught
+        self._potential = self.potential()
         return observations, infos
 
     def update_task_state(self) -> None:
@@ -96,7 +109,18 @@ class PursuitEnv(MPEGraphEnv):
     def rewards(self) -> np.ndarray:
         hits = self.touching_prey
         pursuer_reward = CATCH_REWARD * hits.sum(1) + OBSTACLE_PENALTY * self.touching_obstacle.sum(1)
+        if self.shaping:
+            potential = self.potential()
+            pursuer_reward = pursuer_reward + self.shaping * (self.shaping_gamma * potential - self._potential)
+            self._potential = potential
         return np.concatenate([pursuer_reward, -CATCH_REWARD * hits.sum(0)])
+
+    def potential(self) -> float:
+        """Phi(s): minus the distance from each uncaught prey to its nearest pursuer, summed (0 once
+        all are caught, as a terminal state's potential must be)."""
+        n = self.n_agents
+        gaps = np.linalg.norm(self.pos[:n, None, :] - self.pos[None, n : n + N_PREY], axis=-1).min(axis=0)
+        return -float(gaps[~self.caught].sum())
 
     def is_success(self) -> bool:
         return bool(self.caught.all())

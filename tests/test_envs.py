@@ -208,3 +208,25 @@ def test_the_scripted_team_that_knows_every_position_solves_the_formations(task,
     # this validates the success rules and the ceiling code: the tasks are solvable within 25 steps
     assert result["success_rate"] >= 0.95, result
     assert 5 < result["mel"] < 25
+
+
+def test_pursuit_shaping_is_the_potential_difference_and_sums_to_its_ends():
+    plain, shaped = make_env("pursuit", 3), make_env("pursuit", 3, shaping=2.0, shaping_gamma=1.0)
+    plain.reset(seed=4)
+    shaped.reset(seed=4)
+    start, extra = shaped.potential(), []
+    while shaped.agents:
+        forces = chase(shaped)
+        actions = {a: shaped.from_force(f) for a, f in zip(shaped.possible_agents, forces)}
+        actions.update(shaped.default_opponent(shaped, {a: None for a in shaped.prey_names}))
+        _, r_plain, *_ = plain.step(actions)
+        _, r_shaped, *_ = shaped.step(actions)
+        pursuers = [r_shaped[a] - r_plain[a] for a in shaped.pursuer_names]
+        assert max(pursuers) == pytest.approx(min(pursuers))  # the same term for every pursuer
+        assert all(r_shaped[a] == r_plain[a] for a in shaped.prey_names)  # the prey's rewards untouched
+        extra.append(pursuers[0])
+    # with gamma = 1 the terms telescope: c (Phi(s_T) - Phi(s_0)); Phi is 0 once every prey is caught
+    assert sum(extra) == pytest.approx(2.0 * (shaped.potential() - start))
+    assert start < 0 and (shaped.potential() == 0) == shaped.is_success()
+    with pytest.raises(ValueError, match="shaping_gamma in \\(0, 1\\] \\(the learner's gamma\\)"):
+        make_env("pursuit", 3, shaping=1.0, shaping_gamma=0.0)
