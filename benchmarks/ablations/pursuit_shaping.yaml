@@ -1,6 +1,8 @@
-# Pursuit N = 4 with potential-based shaping of the sparse catch reward (shaping: 1.0, gamma 0.95 as
-# HGATSAC's) and 1.2M agent-steps; MPE2's action, the pursuit recipe otherwise
+# Pursuit N = 4 with potential-based shaping of the catch reward: c = 10 (gamma 0.95, HGATSAC's),
+# 1.2M agent-steps; MPE2's action, the pursuit recipe otherwise. Without it the learners stand
+# still: the chase heuristic's return under the paper's reward is negative (about +37 from
+# touching prey, -49 from touching obstacles per episode), and c = 1 was too weak to change that
 task: pursuit
 timesteps: 1200000
 env_kwargs:
-  shaping: 1.0
+  shaping: 10.0
