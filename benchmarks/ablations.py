@@ -28,8 +28,26 @@ ROWS = [
         "comm_navigation3",
         "benchmarks/ablations/communication.yaml",
     ),
+    (
+        "navigation N = 3",
+        "force action (2-dim, [-1, 1]^2) instead of MPE2's 5-dim",
+        "force_navigation3",
+        "benchmarks/ablations/navigation_force.yaml",
+    ),
+    (
+        "navigation N = 3",
+        "learning rate falling linearly from 1e-3 to 0 (lin_1e-3)",
+        "lr_decay_navigation3",
+        "benchmarks/ablations/lr_decay.yaml",
+    ),
     ("line N = 5", "the default (force action)", "main_job_line5", "defaults"),
     ("polygon N = 4", "the default (force action)", "main_job_polygon4", "defaults"),
+    (
+        "pursuit N = 4",
+        "potential-based shaping of the catch reward (c = 1), 1.2M agent-steps",
+        "shaping_pursuit4",
+        "benchmarks/ablations/pursuit_shaping.yaml",
+    ),
 ]
 
 
