@@ -44,7 +44,7 @@ ROWS = [
     ("polygon N = 4", "the default (force action)", "main_job_polygon4", "defaults"),
     (
         "pursuit N = 4",
-        "potential-based shaping of the catch reward (c = 1), 1.2M agent-steps",
+        "potential-based shaping of the catch reward (c = 10), 1.2M agent-steps",
         "shaping_pursuit4",
         "benchmarks/ablations/pursuit_shaping.yaml",
     ),
