@@ -1,7 +1,8 @@
 """Confronting pursuit (MPE2 ``simple_tag_v3``): N slower pursuers must catch 2 prey among 2 obstacles.
 
 Observation: self [position, velocity]; groups ``pursuers`` (teammates), ``prey`` and
-``obstacles``, each entity as [relative position, velocity].
+``obstacles``, each entity as [relative position, velocity], a prey with its "caught" flag as well
+(success depends on which prey are caught, so the observation must say).
 Reward (paper, section 5.1): +10 to a pursuer for each prey it touches at a step, -10 for each
 obstacle it touches.
 Success: each prey caught (touched by a pursuer) at least once; the episode ends when the last one
@@ -47,6 +48,8 @@ def unit(direction: np.ndarray) -> np.ndarray:
 
 
 class PursuitEnv(MPEGraphEnv):
+    extra_features = {"prey": 1}  # caught yet?
+
     def __init__(
         self,
         n_agents: int = 3,
@@ -93,10 +96,10 @@ class PursuitEnv(MPEGraphEnv):
         self.default_opponent = ScriptedEscape()
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
-        observations, infos = super().reset(seed=seed, options=options)
+        _, infos = super().reset(seed=seed, options=options)
         self.caught[:] = False  # a prey touched at the start has not been caught
         self._potential = self.potential()
-        return observations, infos
+        return self._observations(), infos  # with the flags just cleared
 
     def update_task_state(self) -> None:
         """Contacts of this step, (pursuers, prey) and (pursuers, obstacles), and the prey caught so far."""
@@ -105,6 +108,11 @@ class PursuitEnv(MPEGraphEnv):
         self.touching_prey = np.linalg.norm(pursuers - self.pos[None, n : n + N_PREY], axis=-1) < self._catch_dist
         self.touching_obstacle = np.linalg.norm(pursuers - self.pos[None, n + N_PREY :], axis=-1) < self._hit_dist
         self.caught |= self.touching_prey.any(axis=0)
+
+    def entity_features(self) -> dict[str, np.ndarray]:
+        flags = np.zeros((len(self.world.entities), 1), dtype=np.float32)
+        flags[self.n_agents : self.n_agents + N_PREY, 0] = self.caught
+        return {"prey": flags}
 
     def rewards(self) -> np.ndarray:
         hits = self.touching_prey

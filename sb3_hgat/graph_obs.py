@@ -1,5 +1,6 @@
 """Graph observations read off an MPE2 world: each observer's self state and, per entity group,
-every member's [relative position, velocity], padded to a fixed size with a visibility mask.
+every member's [relative position, velocity] (and any task features of its group, such as a prey's
+"caught" flag), padded to a fixed size with a visibility mask.
 
 One :class:`GraphObservation` serves a set of observers that share a layout (in pursuit the
 pursuers share one and the prey another). Its work per step is a handful of numpy gathers over
@@ -30,6 +31,8 @@ class GraphObservation:
         a mapping group name -> k); kept entities are sorted nearest first.
     :param max_entities: pad groups to these sizes (group name -> size) so that layouts for
         different team sizes can be made identical.
+    :param extra_features: group name -> number of task features appended to each of its
+        entities (given to :meth:`observe` per entity).
     """
 
     def __init__(
@@ -40,12 +43,14 @@ class GraphObservation:
         radius: float | None = None,
         nearest_k: int | Mapping[str, int] | None = None,
         max_entities: Mapping[str, int] | None = None,
+        extra_features: Mapping[str, int] | None = None,
     ) -> None:
         observers = np.asarray(observers, dtype=np.int64)
         if radius is not None and radius <= 0:
             raise ValueError(f"observation radius must be positive, got {radius}")
         max_entities = dict(max_entities or {})
-        unknown = set(max_entities) - set(groups)
+        extra_features = dict(extra_features or {})
+        unknown = (set(max_entities) | set(extra_features)) - set(groups)
         if isinstance(nearest_k, Mapping):
             unknown |= set(nearest_k) - set(groups)
         if unknown:
@@ -82,7 +87,7 @@ class GraphObservation:
                 )
             self._index[name] = index
             self._k[name] = None if k is None or k >= index.shape[1] else k
-            specs.append(EntityGroup(name, size, ENTITY_FEATURES))
+            specs.append(EntityGroup(name, size, ENTITY_FEATURES + extra_features.get(name, 0)))
         self.layout = EntityLayout(SELF_FEATURES, tuple(specs))
         self._slices = self.layout.offsets()
 
@@ -115,8 +120,9 @@ class GraphObservation:
             out[group.name] = padded
         return out
 
-    def observe(self, pos: np.ndarray, vel: np.ndarray) -> np.ndarray:
-        """Flat observations ``(n_observers, flat_dim)`` from entity states ``pos, vel (E, 2)``."""
+    def observe(self, pos: np.ndarray, vel: np.ndarray, extra: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
+        """Flat observations ``(n_observers, flat_dim)`` from entity states ``pos, vel (E, 2)`` and,
+        for groups with task features, ``extra[group] (E, F)`` (rows of other entities unused)."""
         n = len(self.observers)
         out = np.zeros((n, self.layout.flat_dim), dtype=np.float32)
         own_pos = pos[self.observers]
@@ -124,9 +130,13 @@ class GraphObservation:
         out[:, 2:4] = vel[self.observers]
         for group, f0, m0, _ in self._slices:
             index, rel, visible = self._visible(group.name, pos, own_pos)
-            features = out[:, f0:m0].reshape(n, group.max_entities, ENTITY_FEATURES)
+            features = out[:, f0:m0].reshape(n, group.max_entities, group.n_features)
             shown = index.shape[1]
             features[:, :shown, :2] = rel * visible[..., None]
-            features[:, :shown, 2:] = vel[index] * visible[..., None]
+            features[:, :shown, 2:4] = vel[index] * visible[..., None]
+            if group.n_features > ENTITY_FEATURES:
+                if extra is None or group.name not in extra:
+                    raise ValueError(f"group {group.name!r} has task features: pass them as extra[{group.name!r}]")
+                features[:, :shown, ENTITY_FEATURES:] = extra[group.name][index] * visible[..., None]
             out[:, m0 : m0 + shown] = visible
         return out

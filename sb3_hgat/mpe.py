@@ -61,6 +61,8 @@ class MPEGraphEnv(ParallelEnv):
     """
 
     metadata = {"render_modes": ["rgb_array"], "name": "mpe_graph", "is_parallelizable": True}
+    # group -> task features appended to each of its entities' observations (see entity_features)
+    extra_features: dict[str, int] = {}
 
     def __init__(
         self,
@@ -117,7 +119,10 @@ class MPEGraphEnv(ParallelEnv):
         for i in range(len(self.world.agents)):
             key = tuple(name for name, members in self.groups.items() if i in members)
             classes.setdefault(key, []).append(i)
-        return [GraphObservation(self.groups, obs, **observation_kwargs) for obs in classes.values()]
+        return [
+            GraphObservation(self.groups, obs, extra_features=self.extra_features, **observation_kwargs)
+            for obs in classes.values()
+        ]
 
     def observation_space(self, agent: str) -> gym.Space:
         return self.observation_spaces[agent]
@@ -145,10 +150,16 @@ class MPEGraphEnv(ParallelEnv):
         """Called whenever the state has been read (at reset and after every step): where a task
         computes once what both its success rule and its rewards need."""
 
+    def entity_features(self) -> dict[str, np.ndarray]:
+        """The task features of the groups in ``extra_features``: group -> (entities, F), rows in
+        ``world.entities`` order (what the state holds that positions and velocities do not)."""
+        return {}
+
     def _observations(self) -> dict[str, np.ndarray]:
         obs = {}
+        extra = self.entity_features()
         for builder in self._builders:
-            flat = builder.observe(self.pos, self.vel)
+            flat = builder.observe(self.pos, self.vel, extra)
             for row, i in enumerate(builder.observers):
                 obs[self.possible_agents[i]] = flat[row]
         return obs

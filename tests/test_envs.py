@@ -230,3 +230,17 @@ def test_pursuit_shaping_is_the_potential_difference_and_sums_to_its_ends():
     assert start < 0 and (shaped.potential() == 0) == shaped.is_success()
     with pytest.raises(ValueError, match="shaping_gamma in \\(0, 1\\] \\(the learner's gamma\\)"):
         make_env("pursuit", 3, shaping=1.0, shaping_gamma=0.0)
+
+
+def test_pursuers_observe_which_prey_are_caught():
+    env = make_env("pursuit", 3)
+    observations, _ = env.reset(seed=0)
+    layout = layout_of(env.observation_space("adversary_0"))
+    flags = lambda obs: layout.unpack(obs["adversary_1"])[1]["prey"].features[:, -1]  # noqa: E731
+    assert layout.groups[1].name == "prey" and layout.groups[1].n_features == 5
+    assert flags(observations).tolist() == [0, 0]
+    prey = env.pos[3:5]
+    place(env, np.concatenate([[prey[1], [0.9, 0.9], [-0.9, 0.9]], env.pos[3:]]))  # adversary_0 on prey 1
+    assert flags(env._observations()).tolist() == [0, 1]  # another pursuer sees it caught
+    observations, _ = env.reset(seed=0)
+    assert flags(observations).tolist() == [0, 0]  # a new episode: nothing caught
