@@ -5,8 +5,9 @@
     python -m benchmarks.main_job --name NAME --aggregate-only  # rebuild the summary from the runs
 
 Each run writes its folder under ``runs/<name>/seed<S>/`` with its wall-clock; a finished seed is
-not run again, so a killed grid resumes, and runs of one name may be started by several commands
-(two at a time on two cores, one torch thread each). The summary, over every finished seed of
+not run again, a seed killed mid-way goes on from its last checkpoint (``--save-replay-buffer``
+keeps the buffer for it), and runs of one name may be started by several commands (two at a time
+on two cores, one torch thread each). The summary, over every finished seed of
 that name, with each seed's ``evaluation.json`` and the mean ± std of S%, MEL, return and
 minutes, goes to ``benchmarks/results/<name>.json``.
 """
@@ -18,12 +19,12 @@ import json
 import os
 import subprocess
 import sys
-import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import yaml
 
+from benchmarks.attempts import kept_seconds, record_attempt, was_killed
 from benchmarks.stats import mean_std
 
 RESULTS = Path(__file__).parent / "results"
@@ -34,13 +35,18 @@ def train_command(task: str | None, seed: int, hyperparams: str | None) -> list[
     return command + (["--hyperparams", hyperparams] if hyperparams else [])
 
 
-def run_seed(task: str | None, seed: int, out: Path, hyperparams: str | None) -> None:
-    command = [sys.executable, "-m", "sb3_hgat", *train_command(task, seed, hyperparams)[1:]]
-    command += ["--out", str(out), "--no-progress-bar"]
-    start = time.perf_counter()
+def run_seed(task: str | None, seed: int, out: Path, hyperparams: str | None, keep_buffer: bool) -> None:
+    """One seed's whole command; a seed killed mid-way (a session's end) goes on from its last
+    checkpoint (``sb3-hgat train --resume``), with its replay buffer if ``keep_buffer``."""
+    if was_killed(out):
+        command = [sys.executable, "-m", "sb3_hgat", "train", "--resume", str(out)]
+    else:
+        command = [sys.executable, "-m", "sb3_hgat", *train_command(task, seed, hyperparams)[1:], "--out", str(out)]
+        command += ["--save-replay-buffer"] if keep_buffer else []
+    record_attempt(out)
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)
-    (out / "wall_clock.json").write_text(json.dumps({"command_seconds": round(time.perf_counter() - start, 1)}))
+    subprocess.run([*command, "--no-progress-bar"], check=True, stdout=subprocess.DEVNULL, env=env)
+    (out / "wall_clock.json").write_text(json.dumps({"command_seconds": round(kept_seconds(out), 1)}))
 
 
 def finished_seeds(runs: Path) -> list[int]:
@@ -80,6 +86,9 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=1, help="runs at a time (timings need 1)")
     parser.add_argument("--hyperparams", help="YAML file of settings, as for sb3-hgat train")
     parser.add_argument("--name", help="name of the summary and the runs folder (default main_job_TASKN)")
+    parser.add_argument(
+        "--save-replay-buffer", action="store_true", help="checkpoints keep the buffer, for resuming a killed seed"
+    )
     parser.add_argument("--aggregate-only", action="store_true", help="only rebuild the summary")
     args = parser.parse_args()
     if args.name is None:
@@ -91,7 +100,14 @@ def main() -> None:
     if not args.aggregate_only:
         todo = [seed for seed in args.seeds if not (runs / f"seed{seed}" / "wall_clock.json").is_file()]
         with ThreadPoolExecutor(max(1, args.workers)) as pool:
-            list(pool.map(lambda seed: run_seed(args.task, seed, runs / f"seed{seed}", args.hyperparams), todo))
+            list(
+                pool.map(
+                    lambda seed: run_seed(
+                        args.task, seed, runs / f"seed{seed}", args.hyperparams, args.save_replay_buffer
+                    ),
+                    todo,
+                )
+            )
     if not finished_seeds(runs):
         raise SystemExit(f"no finished run under {runs}/")
     summary = summarise(runs, args.task, args.hyperparams)

@@ -24,13 +24,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from benchmarks.attempts import kept_seconds, record_attempt, was_killed
 from benchmarks.stats import mean_std
 
 RESULTS = Path(__file__).parent / "results"
@@ -101,9 +101,7 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
     torch.set_num_threads(1)
     name = job_name(job)
     out = runs / "paper" / budget / name
-    out.mkdir(parents=True, exist_ok=True)
-    with (out / "attempts.jsonl").open("a") as attempts:
-        attempts.write(json.dumps({"start": time.time()}) + "\n")
+    record_attempt(out)
     config = cell_config(algo, task, n_agents, seed, budget)
     config["save_replay_buffer"] = True  # what a resumed cell needs to go on unchanged
     if kind == "curriculum":  # Table 3: 5 then 10 agents, half the budget each
@@ -113,24 +111,13 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
         )
         result: dict[str, Any] = {"curriculum": report}
     else:
-        killed = any((out / "checkpoints").glob("model_*_steps.zip"))
-        _, _, result = train_once(config, out, progress_bar=False, resume=killed)
-    result.update(algo=algo, task=task, n_agents=n_agents, seed=seed, budget=budget, minutes=kept_minutes(out))
+        _, _, result = train_once(config, out, progress_bar=False, resume=was_killed(out))
+    minutes = kept_seconds(out) / 60
+    result.update(algo=algo, task=task, n_agents=n_agents, seed=seed, budget=budget, minutes=minutes)
     path = results / "paper_runs" / budget / f"{name}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=2))
     return name
-
-
-def kept_minutes(out: Path) -> float:
-    """Wall-clock of the work a cell kept, over its attempts: a killed attempt counts up to its
-    last checkpoint (what came after was lost and done again), the last one up to now."""
-    starts = [json.loads(line)["start"] for line in (out / "attempts.jsonl").read_text().splitlines()]
-    saved = sorted(p.stat().st_mtime for p in out.rglob("model_*_steps.zip"))
-    seconds = time.time() - starts[-1]
-    for start, next_start in zip(starts, starts[1:]):
-        seconds += max([t - start for t in saved if start < t < next_start], default=0.0)
-    return seconds / 60
 
 
 def adopt_main_jobs(results: Path, runs: Path = Path("runs")) -> list[str]:

@@ -1,0 +1,50 @@
+"""benchmarks.main_job: a seed killed mid-way goes on from its checkpoint to the same budget."""
+
+import json
+import time
+
+import pytest
+import yaml
+
+from benchmarks.main_job import run_seed, summarise
+from sb3_hgat.cli import main
+from sb3_hgat.evaluation import TeamEvalCallback
+
+TINY = {
+    "n_envs": 2,
+    "timesteps": 1200,
+    "eval_episodes": 4,
+    "eval_freq": 400,
+    "algorithm": {
+        "learning_starts": 200,
+        "batch_size": 64,
+        "buffer_size": 10_000,
+        "policy_kwargs": {"net_arch": [16], "features_extractor_kwargs": {"embed_dim": 16, "n_heads": 2, "hops": 1}},
+    },
+}
+
+
+def test_a_killed_seed_resumes_with_its_buffer_and_keeps_its_wall_clock(tmp_path, monkeypatch):
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(TINY))
+    out = tmp_path / "runs" / "seed0"
+    evaluate = TeamEvalCallback._on_event
+
+    def killed_at_the_second_evaluation(self):
+        if len(self.history) == 1:
+            raise KeyboardInterrupt
+        return evaluate(self)
+
+    began = time.time()
+    with monkeypatch.context() as kill:  # the first attempt, as main_job starts it, killed at 804
+        kill.setattr(TeamEvalCallback, "_on_event", killed_at_the_second_evaluation)
+        argv = ["train", "--hyperparams", str(tmp_path / "tiny.yaml"), "--out", str(out), "--save-replay-buffer"]
+        with pytest.raises(KeyboardInterrupt):
+            main([*argv, "--no-progress-bar"])
+    (out / "attempts.jsonl").write_text(json.dumps({"start": began}) + "\n")
+    run_seed(None, 0, out, str(tmp_path / "tiny.yaml"), keep_buffer=True)  # goes on in a subprocess
+    evaluation = json.loads((out / "evaluation.json").read_text())
+    assert evaluation["timesteps"] == 1200 and [h["timesteps"] for h in evaluation["history"]] == [402, 804]
+    assert len((out / "attempts.jsonl").read_text().splitlines()) == 2
+    summary = summarise(tmp_path / "runs", None, str(tmp_path / "tiny.yaml"))
+    # the work kept: the first attempt up to its checkpoint at 792, then all of the second
+    assert summary["seeds"] == [0] and 0 < summary["runs"][0]["command_minutes"] < (time.time() - began) / 60
