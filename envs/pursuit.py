@@ -39,6 +39,7 @@ OBSTACLE_PENALTY = -10.0
 DEFAULT_PREY_SPEED = 1.3
 DEFAULT_PREY_ACCEL = 1.5
 ARENA = 0.8  # prey steer back beyond this |coordinate|
+SHAPING_GAMMA = 0.95  # the discount the shaping assumes: the learners' (sb3_hgat.experiment's)
 
 
 def unit(direction: np.ndarray) -> np.ndarray:
@@ -57,7 +58,7 @@ class PursuitEnv(MPEGraphEnv):
         prey_speed: float = DEFAULT_PREY_SPEED,
         prey_accel: float = DEFAULT_PREY_ACCEL,
         shaping: float = 0.0,
-        shaping_gamma: float = 0.95,
+        shaping_gamma: float = SHAPING_GAMMA,
         **kwargs: Any,
     ):
         if prey_speed <= 0 or prey_accel <= 0:

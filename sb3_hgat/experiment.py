@@ -222,6 +222,7 @@ def new_model(config: dict[str, Any], env: Any, tensorboard_log: str | None = No
 
     from sb3_hgat.team import TeamAlgorithm
 
+    check_shaping(config)
     cls = algorithm_class(config["algo"])
     if not issubclass(cls, TeamAlgorithm):
         env = VecMonitor(env)  # SB3's SAC and PPO: one policy for every slot, episodes logged per slot
@@ -238,6 +239,19 @@ def new_model(config: dict[str, Any], env: Any, tensorboard_log: str | None = No
         raise ConfigError(f"bad algorithm setting for {config['algo']}: {error}") from error
     model.task_config = task_config(config, env.n_agents)
     return model
+
+
+def check_shaping(config: dict[str, Any]) -> None:
+    """Potential-based shaping keeps the optimal policies only with the learner's own discount."""
+    from envs.pursuit import SHAPING_GAMMA
+
+    env_kwargs, gamma = config["env_kwargs"], config["algorithm"].get("gamma")
+    shaping_gamma = env_kwargs.get("shaping_gamma", SHAPING_GAMMA)
+    if env_kwargs.get("shaping") and gamma is not None and gamma != shaping_gamma:
+        raise ConfigError(
+            f"reward shaping assumes gamma {shaping_gamma} but the algorithm's gamma is {gamma}: "
+            f"set env_kwargs: {{shaping_gamma: {gamma}}} too"
+        )
 
 
 def task_config(config: dict[str, Any], n_agents: int) -> dict[str, Any]:

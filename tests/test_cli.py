@@ -284,3 +284,13 @@ def test_a_learning_rate_of_lin_decays_to_zero_over_the_run_and_bad_text_is_one_
     capsys.readouterr()
     assert main(["train", "--timesteps", "300", "--hyperparams", str(tmp_path / "bad.yaml")]) == 2
     assert "learning_rate 'fast': give a positive number, or lin_<number>" in capsys.readouterr().err
+
+
+def test_shaping_with_another_discount_than_the_learners_is_one_clear_line(tmp_path, capsys):
+    settings = {**TINY, "task": "pursuit", "env_kwargs": {"shaping": 10.0}}
+    settings["algorithm"] = {**TINY["algorithm"], "gamma": 0.99}
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(settings))
+    assert main(["train", "--timesteps", "300", "--hyperparams", str(tmp_path / "bad.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert "reward shaping assumes gamma 0.95 but the algorithm's gamma is 0.99" in err
+    assert "set env_kwargs: {shaping_gamma: 0.99} too" in err
