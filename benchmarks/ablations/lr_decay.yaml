@@ -1,4 +1,7 @@
 # The learning rate falling linearly from 1e-3 to 0 over the run (RL Zoo's lin_1e-3), against the
-# constant 1e-3: do the policies stop swinging at the end? The task's recipe otherwise
+# constant 1e-3: do the policies stop swinging at the end? MPE2's action, as the runs it is
+# compared with; the task's recipe otherwise
 algorithm:
   learning_rate: lin_1e-3
+env_kwargs:
+  action: mpe
