@@ -10,7 +10,8 @@ is. (MPE2's own ``terminate_on_success`` asks for all prey touched at the same s
 Optional shaping (``shaping=c``, off by default): the catch reward is sparse, so each pursuer may
 also get c (gamma Phi(s') - Phi(s)), Phi = minus the distance from each uncaught prey to its
 nearest pursuer, summed. Potential-based (Ng et al., 1999), it leaves the optimal policies as they
-are; ``shaping_gamma`` must be the learner's discount (0.95 by default, HGATSAC's).
+are; ``shaping_gamma`` must be the learner's discount (0.95 by default, HGATSAC's). The
+``sb3-hgat train --task pursuit`` recipe uses c = 10.
 The prey are not controlled: they act through an opponent policy, :class:`ScriptedEscape` by
 default (flee the nearest pursuers, stay inside the arena). The prey keep MPE2's top speed (1.3,
 pursuers 1.0) but, by default, a lower acceleration than MPE2's (``prey_accel`` 1.5 instead of 4.0;
