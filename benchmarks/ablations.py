@@ -21,33 +21,28 @@ from benchmarks.stats import mean_std
 RESULTS = Path(__file__).parent / "results"
 # (task, change, runs folder, settings file): rows of one task compare against its first
 ROWS = [
-    ("navigation N = 3", "the default actor (no messages)", "main_job_navigation3", "defaults"),
+    ("navigation N = 3", "the default (force action)", "main_job_navigation3", "defaults"),
     (
         "navigation N = 3",
-        "communicating actor, 3 rounds of messages",
+        "MPE2's 5-dim action (the default before)",
+        "mpe_action_navigation3",
+        "benchmarks/ablations/navigation_mpe_action.yaml",
+    ),
+    (
+        "navigation N = 3",
+        "communicating actor, 3 rounds of messages (MPE2's action)",
         "comm_navigation3",
         "benchmarks/ablations/communication.yaml",
     ),
     (
         "navigation N = 3",
-        "force action (2-dim, [-1, 1]^2) instead of MPE2's 5-dim",
-        "force_navigation3",
-        "benchmarks/ablations/navigation_force.yaml",
-    ),
-    (
-        "navigation N = 3",
-        "learning rate falling linearly from 1e-3 to 0 (lin_1e-3)",
+        "learning rate falling linearly from 1e-3 to 0 (lin_1e-3; MPE2's action)",
         "lr_decay_navigation3",
         "benchmarks/ablations/lr_decay.yaml",
     ),
     ("line N = 5", "the default (force action)", "main_job_line5", "defaults"),
     ("polygon N = 4", "the default (force action)", "main_job_polygon4", "defaults"),
-    (
-        "pursuit N = 4",
-        "potential-based shaping of the catch reward (c = 10), 1.2M agent-steps",
-        "shaping_pursuit4",
-        "benchmarks/ablations/pursuit_shaping.yaml",
-    ),
+    ("pursuit N = 4", "the default (shaping c = 10, caught flags observed)", "main_job_pursuit4", "defaults"),
 ]
 
 

@@ -70,6 +70,13 @@ def evaluate(
     n_games = env.num_envs // n_agents
     targets = np.array([(n_episodes + g) // n_games for g in range(n_games)])
     if hasattr(model, "predict"):
+        acts_in = getattr(model, "action_space", env.action_space)
+        if acts_in.shape != env.action_space.shape:
+            raise ValueError(
+                f"the model acts in {acts_in} but the env takes {env.action_space}: build the env with "
+                f"the model's settings, make_vec_env(..., **model.task_config['env_kwargs']) "
+                f"(the action is one of them: 'force' or 'mpe')"
+            )
         policy: Policy = lambda obs: model.predict(obs, deterministic=deterministic)[0]  # noqa: E731
     else:
         policy = model

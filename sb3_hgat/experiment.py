@@ -87,11 +87,13 @@ ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
 # Each task's recipe on top of DEFAULTS, the one place `sb3-hgat train --task T` takes it from: a
 # budget that fits 90 minutes on a 2-core CPU and the action that learned better on that task
 # (benchmarks/results/tasks.md and ablations.md have the measurements). The team size is the
-# paper's, from envs.tasks. Pursuit adds potential-based shaping (envs.pursuit): under the paper's
-# reward alone touching obstacles costs the chase heuristic more than touching prey earns it, and
-# the learners stood still (2-5 % through 800k agent-steps).
+# paper's, from envs.tasks. Navigation took the force action as well: the same final S% as MPE2's
+# action on 3 seeds, reached sooner, and its chosen checkpoints 90.7 % against 85.7 %. Pursuit
+# adds potential-based shaping (envs.pursuit): under the paper's reward alone, touching obstacles
+# costs the chase heuristic more than touching prey earns it, and the learners stood still (2-5 %
+# through 800k agent-steps).
 TASK_DEFAULTS: dict[str, dict[str, Any]] = {
-    "navigation": {},
+    "navigation": {"env_kwargs": {"action": "force"}},
     "line": {"timesteps": 2_000_000, "env_kwargs": {"action": "force"}},
     "polygon": {"timesteps": 1_200_000, "env_kwargs": {"action": "force"}},
     "pursuit": {"timesteps": 1_200_000, "env_kwargs": {"shaping": 10.0}},

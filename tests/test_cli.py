@@ -97,7 +97,8 @@ def test_evaluate_a_saved_model_also_on_another_team_size(trained, tmp_path, cap
             == 0
         )
         model = HGATSAC.load(trained / "model.zip")
-        expected = evaluate(model, make_vec_env("navigation", 3, n_envs=6, seed=seed), 6)
+        games = make_vec_env("navigation", 3, n_envs=6, seed=seed, **model.task_config["env_kwargs"])
+        expected = evaluate(model, games, 6)
         assert json.loads((tmp_path / f"e{seed}.json").read_text())["mean_return"] == expected.mean_return
     assert main(["evaluate", str(trained / "model.zip"), "--episodes", "4", "--n-agents", "4"]) == 0
     assert "navigation with 4 agents" in capsys.readouterr().out

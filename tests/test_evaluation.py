@@ -86,6 +86,15 @@ def test_evaluate_refuses_a_non_team_env():
         evaluate(lambda obs: obs, sb3_make_vec_env("Pendulum-v1"), 1)
 
 
+def test_evaluate_refuses_a_model_whose_action_the_env_does_not_take():
+    from sb3_hgat import HGATSAC
+
+    kwargs = {"net_arch": [8], "features_extractor_kwargs": {"embed_dim": 8, "n_heads": 2, "hops": 1}}
+    model = HGATSAC("MlpPolicy", make_vec_env("navigation", 3, n_envs=1, action="force"), policy_kwargs=kwargs)
+    with pytest.raises(ValueError, match="make_vec_env\\(..., \\*\\*model.task_config\\['env_kwargs'\\]\\)"):
+        evaluate(model, make_vec_env("navigation", 3, n_envs=1), 1)  # MPE2's 5-dim action
+
+
 def test_the_evaluation_callback_logs_the_metrics_and_stops_at_the_threshold(tmp_path):
     import csv
 
