@@ -53,6 +53,7 @@ def test_the_checkpoint_chosen_on_validation_games_is_the_best_scoring_one_and_i
         return dataclasses.replace(result, success_rate=0.9 if model.num_timesteps < 500 else 0.4)
 
     monkeypatch.setattr(evaluation, "evaluate", scored_by_age)
+    (out / "selection.json").unlink()  # train chose already, on real scores: choose again on these
     chosen = select(out, last=2, episodes=4, test_episodes=4)
     assert chosen["checkpoint"] == "model_396_steps.zip"
     assert [v["timesteps"] for v in chosen["validation"]] == [396, 792]
