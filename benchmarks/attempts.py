@@ -24,8 +24,3 @@ def kept_seconds(out: Path) -> float:
     for start, next_start in zip(starts, starts[1:]):
         seconds += max([t - start for t in saved if start < t < next_start], default=0.0)
     return seconds
-
-
-def was_killed(out: Path) -> bool:
-    """Whether a run under ``out`` left checkpoints to go on from."""
-    return any((out / "checkpoints").glob("model_*_steps.zip"))

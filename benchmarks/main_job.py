@@ -24,7 +24,7 @@ from pathlib import Path
 
 import yaml
 
-from benchmarks.attempts import kept_seconds, record_attempt, was_killed
+from benchmarks.attempts import kept_seconds, record_attempt
 from benchmarks.stats import mean_std
 
 RESULTS = Path(__file__).parent / "results"
@@ -38,7 +38,9 @@ def train_command(task: str | None, seed: int, hyperparams: str | None) -> list[
 def run_seed(task: str | None, seed: int, out: Path, hyperparams: str | None, keep_buffer: bool) -> None:
     """One seed's whole command; a seed killed mid-way (a session's end) goes on from its last
     checkpoint (``sb3-hgat train --resume``), with its replay buffer if ``keep_buffer``."""
-    if was_killed(out):
+    from sb3_hgat.experiment import has_checkpoints
+
+    if has_checkpoints(out):
         command = [sys.executable, "-m", "sb3_hgat", "train", "--resume", str(out)]
     else:
         command = [sys.executable, "-m", "sb3_hgat", *train_command(task, seed, hyperparams)[1:], "--out", str(out)]

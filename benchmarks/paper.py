@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.attempts import kept_seconds, record_attempt, was_killed
+from benchmarks.attempts import kept_seconds, record_attempt
 from benchmarks.stats import mean_std
 
 RESULTS = Path(__file__).parent / "results"
@@ -95,7 +95,7 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
     included, when the grid is started again."""
     import torch
 
-    from sb3_hgat.experiment import curriculum, train_once
+    from sb3_hgat.experiment import curriculum, has_checkpoints, train_once
 
     algo, task, n_agents, seed, budget, kind = job
     torch.set_num_threads(1)
@@ -111,7 +111,7 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
         )
         result: dict[str, Any] = {"curriculum": report}
     else:
-        _, _, result = train_once(config, out, progress_bar=False, resume=was_killed(out))
+        _, _, result = train_once(config, out, progress_bar=False, resume=has_checkpoints(out))
     minutes = kept_seconds(out) / 60
     result.update(algo=algo, task=task, n_agents=n_agents, seed=seed, budget=budget, minutes=minutes)
     path = results / "paper_runs" / budget / f"{name}.json"

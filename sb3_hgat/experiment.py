@@ -311,6 +311,11 @@ class Checkpoints(CheckpointCallback):
         return keep
 
 
+def has_checkpoints(out: Path) -> bool:
+    """Whether the run under ``out`` saved a checkpoint (a killed run can go on from it)."""
+    return any((out / "checkpoints").glob("model_*_steps.zip"))
+
+
 def checkpoints(out: Path) -> list[tuple[int, Path]]:
     """The run's model checkpoints under ``out/checkpoints``, (step count, file), oldest first."""
     found = sorted((int(p.stem.split("_")[1]), p) for p in (out / "checkpoints").glob("model_*_steps.zip"))
@@ -443,7 +448,7 @@ def train_once(
         "history": [{"timesteps": t, **r.as_dict()} for t, r in evaluator.history],
     }
     (out / "selection.json").unlink(missing_ok=True)
-    if any((out / "checkpoints").glob("model_*_steps.zip")):
+    if has_checkpoints(out):
         episodes = config["eval_episodes"]
         summary["chosen_checkpoint"] = choose_checkpoint(out, episodes=min(50, episodes), test_episodes=episodes)
     (out / "evaluation.json").write_text(json.dumps(summary, indent=2))
@@ -484,7 +489,7 @@ def curriculum(
             summary = json.loads((folder / "evaluation.json").read_text())
             model = load_model(str(folder / "model.zip"), env=make_envs(stage, seed=stage["seed"]))
         else:
-            killed = resume and any((folder / "checkpoints").glob("model_*_steps.zip"))
+            killed = resume and has_checkpoints(folder)
             if model is not None and not killed:
                 model = carry_over(model, make_envs(stage, seed=stage["seed"]), out / "carry.zip")
             model, result, summary = train_once(
