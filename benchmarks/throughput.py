@@ -127,6 +127,16 @@ def gradient_steps_per_second(model, steps: int, batch_size: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
+def matmul_gflop(model, batch_size: int) -> float:
+    """GFLOP of one update's matrix products, as torch's FlopCounterMode counts them."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    counter = FlopCounterMode(display=False)
+    with counter:
+        model.train(1, batch_size)
+    return counter.get_total_flops() / 1e9
+
+
 def filled_models(n_agents: int, batch_size: int, device: str) -> dict:
     """HGATSAC and SB3 SAC on their defaults, on one navigation VecEnv, replay filled with real steps."""
     from stable_baselines3 import SAC
@@ -148,6 +158,7 @@ def train_table(steps: int, threads: list[int], device: str = "cpu", batch_size:
     rows = []
     for n_agents in (3, 15):
         models = filled_models(n_agents, batch_size, device)
+        gflop = {name: matmul_gflop(m, batch_size) for name, m in models.items()}
         for n_threads in threads:
             torch.set_num_threads(n_threads)
             rates = best_of(
@@ -155,7 +166,8 @@ def train_table(steps: int, threads: list[int], device: str = "cpu", batch_size:
             )
             rows.append(
                 f"| {n_agents} | {batch_size} | {n_threads} | {rates['HGATSAC']:.2f} | {rates['SAC']:.2f} "
-                f"| {rates['SAC'] / rates['HGATSAC']:.1f} |"
+                f"| {rates['SAC'] / rates['HGATSAC']:.1f} | {gflop['HGATSAC']:.2f} | {gflop['SAC']:.2f} "
+                f"| {gflop['HGATSAC'] / gflop['SAC']:.1f} |"
             )
             print(rows[-1], flush=True)
     header = [
@@ -165,6 +177,9 @@ def train_table(steps: int, threads: list[int], device: str = "cpu", batch_size:
         "HGATSAC steps/s",
         "SB3 SAC steps/s",
         "HGATSAC step cost / SAC step cost",
+        "HGATSAC GFLOP/step",
+        "SAC GFLOP/step",
+        "GFLOP ratio",
     ]
     return "\n".join(markdown_table(header, rows))
 
@@ -224,6 +239,8 @@ one encoder shared by actor and critic, central attention critic, [128, 128] hea
 [256, 256] MLPs), the same batch of 1024 agent rows (HGATSAC: 1024 // N whole teams), replay
 filled with 2048 real agent-steps first. Each row gives both sides the same torch thread count;
 the two are timed in turn, three rounds of {steps} gradient steps each, and each keeps its best rate.
+GFLOP/step counts the matrix products of one update (torch's `FlopCounterMode`): the step-cost
+ratio cannot fall much below the GFLOP ratio unless HGATSAC's products run faster than SAC's.
 
 {table}
 """

@@ -211,8 +211,9 @@ class HGATSAC(TeamAlgorithm, SAC):
 
             # J_pi = sum_i E[alpha log pi(a_i | o_i) - min_k Q_k,i(o, a)], a ~ pi for every agent.
             # The critic's updated heads run on the embedding computed above (detached): one HGAT
-            # pass of the critic per update instead of two.
-            q_pi = torch.min(torch.stack(self.critic.q_values(embeddings.detach(), actions_pi)), dim=0).values
+            # pass of the critic per update instead of two; their gradients reach a_i only.
+            with self.critic.frozen_heads():
+                q_pi = torch.min(torch.stack(self.critic.q_values(embeddings.detach(), actions_pi)), dim=0).values
             actor_loss = (ent_coef * log_prob - q_pi).mean(0).sum()
             actor_losses.append(actor_loss.detach())
             self.actor.optimizer.zero_grad()

@@ -25,6 +25,8 @@ whole teams, in the VecEnv's slot order; a lone agent's observation gets no mess
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import torch
@@ -307,6 +309,23 @@ class TeamCritic(BaseModel):
 
     def forward(self, observations: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, ...]:
         return self.q_values(self.embed(observations), actions)
+
+    @contextmanager
+    def frozen_heads(self) -> Iterator[None]:
+        """Q heads whose weights take no gradient, for the actor's loss: it needs dQ/da only, and
+        the heads' weight gradients, a third of their backward's products, would only be zeroed."""
+        heads = vars(self).get("_head_parameters")
+        if heads is None:
+            names = self.named_parameters()
+            heads = self._head_parameters = [p for name, p in names if not name.startswith("features_extractor.")]
+        trained = [p for p in heads if p.requires_grad]
+        for parameter in trained:
+            parameter.requires_grad_(False)
+        try:
+            yield
+        finally:
+            for parameter in trained:
+                parameter.requires_grad_(True)
 
 
 class HGATPolicy(SACPolicy):

@@ -110,6 +110,25 @@ def test_the_shared_encoder_is_trained_by_the_critic_loss_only(monkeypatch):
     assert not torch.equal(vector(encoder.parameters()), before_encoder)
 
 
+def test_frozen_heads_give_the_actor_the_same_action_gradients_and_leave_the_weights_alone():
+    model = tiny_model(make_vec_env("navigation", 3, n_envs=2, seed=0))
+    critic = model.critic
+    obs = torch.as_tensor(model.env.reset()).view(2, 3, -1)
+    embeddings = critic.embed(obs).detach()
+    actions = torch.rand(2, 3, 5, requires_grad=True)
+    sum(q.sum() for q in critic.q_values(embeddings, actions)).backward()
+    reference = actions.grad.clone()
+    critic.zero_grad(set_to_none=True)
+    actions.grad = None
+    critic.q_networks[0].bias.requires_grad_(False)  # a user's frozen weight stays frozen
+    with critic.frozen_heads():
+        sum(q.sum() for q in critic.q_values(embeddings, actions)).backward()
+    torch.testing.assert_close(actions.grad, reference, rtol=0, atol=0)
+    assert all(p.grad is None for p in critic.parameters())
+    frozen = [name for name, p in critic.named_parameters() if not p.requires_grad]
+    assert frozen == ["q_networks.0.bias"]
+
+
 @pytest.mark.parametrize("shared", [True, False])
 def test_an_update_copies_to_the_host_once_per_call_not_per_gradient_step(monkeypatch, shared):
     model = tiny_model(
