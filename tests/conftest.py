@@ -9,3 +9,19 @@ def one_torch_thread():
 
 
 TINY = {"net_arch": [32], "features_extractor_kwargs": {"embed_dim": 16, "n_heads": 2, "hops": 2}}
+
+
+def killed_at_evaluation(monkeypatch, kill_at: int) -> None:
+    """Make the run raise KeyboardInterrupt (a session's end) when it starts evaluation ``kill_at``
+    (counted from 1, over every run of the process)."""
+    from sb3_hgat.evaluation import TeamEvalCallback
+
+    evaluate, calls = TeamEvalCallback._on_event, []
+
+    def killed(self):
+        calls.append(1)
+        if len(calls) == kill_at:
+            raise KeyboardInterrupt
+        return evaluate(self)
+
+    monkeypatch.setattr(TeamEvalCallback, "_on_event", killed)

@@ -6,6 +6,7 @@ import imageio.v2 as imageio
 import pytest
 import torch
 import yaml
+from conftest import killed_at_evaluation
 
 from envs import make_vec_env
 from sb3_hgat import HGATSAC
@@ -230,18 +231,9 @@ def test_an_unknown_algo_is_one_clear_line(capsys):
 
 
 def test_a_killed_run_resumes_from_its_last_checkpoint_with_its_replay_buffer(tmp_path, tiny_yaml, capsys, monkeypatch):
-    from sb3_hgat.evaluation import TeamEvalCallback
-
     out = tmp_path / "run"
     argv = ["train", "--timesteps", "1200", "--eval-freq", "400", "--hyperparams", tiny_yaml, "--out", str(out)]
-    evaluate = TeamEvalCallback._on_event
-
-    def killed_at_the_second_evaluation(self):
-        if len(self.history) == 1:
-            raise KeyboardInterrupt
-        return evaluate(self)
-
-    monkeypatch.setattr(TeamEvalCallback, "_on_event", killed_at_the_second_evaluation)
+    killed_at_evaluation(monkeypatch, kill_at=2)
     with pytest.raises(KeyboardInterrupt):
         main([*argv, "--save-replay-buffer", "--no-progress-bar"])
     monkeypatch.undo()

@@ -5,10 +5,10 @@ import time
 
 import pytest
 import yaml
+from conftest import killed_at_evaluation
 
 from benchmarks.main_job import run_seed, summarise
 from sb3_hgat.cli import main
-from sb3_hgat.evaluation import TeamEvalCallback
 
 TINY = {
     "n_envs": 2,
@@ -27,16 +27,9 @@ TINY = {
 def test_a_killed_seed_resumes_with_its_buffer_and_keeps_its_wall_clock(tmp_path, monkeypatch):
     (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(TINY))
     out = tmp_path / "runs" / "seed0"
-    evaluate = TeamEvalCallback._on_event
-
-    def killed_at_the_second_evaluation(self):
-        if len(self.history) == 1:
-            raise KeyboardInterrupt
-        return evaluate(self)
-
     began = time.time()
     with monkeypatch.context() as kill:  # the first attempt, as main_job starts it, killed at 804
-        kill.setattr(TeamEvalCallback, "_on_event", killed_at_the_second_evaluation)
+        killed_at_evaluation(kill, kill_at=2)
         argv = ["train", "--hyperparams", str(tmp_path / "tiny.yaml"), "--out", str(out), "--save-replay-buffer"]
         with pytest.raises(KeyboardInterrupt):
             main([*argv, "--no-progress-bar"])

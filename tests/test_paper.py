@@ -3,6 +3,7 @@
 import json
 
 import pytest
+from conftest import killed_at_evaluation
 
 from benchmarks.paper import main
 
@@ -59,22 +60,6 @@ def test_the_checkpoint_chosen_on_validation_games_is_the_best_scoring_one_and_i
     assert [v["timesteps"] for v in chosen["validation"]] == [396, 792]
     monkeypatch.setattr(evaluation, "evaluate", None)  # a second call reads selection.json, evaluates nothing
     assert select(out)["checkpoint"] == chosen["checkpoint"]
-
-
-def killed_at_evaluation(monkeypatch, kill_at: int) -> None:
-    """Make the run raise KeyboardInterrupt (a session's end) when it starts evaluation ``kill_at``
-    (counted from 1, over every run of the process)."""
-    from sb3_hgat.evaluation import TeamEvalCallback
-
-    evaluate, calls = TeamEvalCallback._on_event, []
-
-    def killed(self):
-        calls.append(1)
-        if len(calls) == kill_at:
-            raise KeyboardInterrupt
-        return evaluate(self)
-
-    monkeypatch.setattr(TeamEvalCallback, "_on_event", killed)
 
 
 @pytest.fixture
