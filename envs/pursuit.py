@@ -10,8 +10,11 @@ is. (MPE2's own ``terminate_on_success`` asks for all prey touched at the same s
 Optional shaping (``shaping=c``, off by default): the catch reward is sparse, so each pursuer may
 also get c (gamma Phi(s') - Phi(s)), Phi = minus the distance from each uncaught prey to its
 nearest pursuer, summed. Potential-based (Ng et al., 1999), it leaves the optimal policies as they
-are; ``shaping_gamma`` must be the learner's discount (0.95 by default, HGATSAC's). The
-``sb3-hgat train --task pursuit`` recipe uses c = 10.
+are; ``shaping_gamma`` must be the learner's discount (0.95 by default, HGATSAC's).
+Optional success bonus (``success_bonus=b``, off by default): b to every pursuer at the step the
+last prey is caught. Without it, success costs the team: the episode ends there, and every later
+step a pursuer could have touched an already caught prey pays +10 (learned pursuers touched caught
+prey 5.7 times an episode, 100 episodes, and caught both prey in only 26 %).
 The prey are not controlled: they act through an opponent policy, :class:`ScriptedEscape` by
 default (flee the nearest pursuers, stay inside the arena). The prey keep MPE2's top speed (1.3,
 pursuers 1.0) but, by default, a lower acceleration than MPE2's (``prey_accel`` 1.5 instead of 4.0;
@@ -60,6 +63,7 @@ class PursuitEnv(MPEGraphEnv):
         prey_accel: float = DEFAULT_PREY_ACCEL,
         shaping: float = 0.0,
         shaping_gamma: float = SHAPING_GAMMA,
+        success_bonus: float = 0.0,
         **kwargs: Any,
     ):
         if prey_speed <= 0 or prey_accel <= 0:
@@ -69,7 +73,9 @@ class PursuitEnv(MPEGraphEnv):
                 f"shaping must be >= 0 and shaping_gamma in (0, 1] (the learner's gamma), "
                 f"got {shaping} and {shaping_gamma}"
             )
-        self.shaping, self.shaping_gamma = shaping, shaping_gamma
+        if success_bonus < 0:
+            raise ValueError(f"success_bonus must be >= 0, got {success_bonus}")
+        self.shaping, self.shaping_gamma, self.success_bonus = shaping, shaping_gamma, success_bonus
         raw = simple_tag_v3.raw_env(
             num_good=N_PREY,
             num_adversaries=n_agents,
@@ -123,6 +129,8 @@ class PursuitEnv(MPEGraphEnv):
             potential = self.potential()
             pursuer_reward = pursuer_reward + self.shaping * (self.shaping_gamma * potential - self._potential)
             self._potential = potential
+        if self.success_bonus and self.is_success():  # the last prey caught: the episode ends here
+            pursuer_reward = pursuer_reward + self.success_bonus
         return np.concatenate([pursuer_reward, -CATCH_REWARD * hits.sum(0)])
 
     def potential(self) -> float:

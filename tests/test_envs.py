@@ -232,6 +232,25 @@ def test_pursuit_shaping_is_the_potential_difference_and_sums_to_its_ends():
         make_env("pursuit", 3, shaping=1.0, shaping_gamma=0.0)
 
 
+def test_pursuit_success_bonus_goes_to_every_pursuer_at_the_last_catch_only():
+    plain, bonus = make_env("pursuit", 4), make_env("pursuit", 4, success_bonus=50.0)
+    plain.reset(seed=1)
+    bonus.reset(seed=1)
+    extra = []
+    while bonus.agents:
+        forces = chase(bonus)
+        actions = {a: bonus.from_force(f) for a, f in zip(bonus.possible_agents, forces)}
+        actions.update(bonus.default_opponent(bonus, {a: None for a in bonus.prey_names}))
+        _, r_plain, *_ = plain.step(actions)
+        _, r_bonus, *_ = bonus.step(actions)
+        extra.append([r_bonus[a] - r_plain[a] for a in bonus.pursuer_names])
+        assert all(r_bonus[a] == r_plain[a] for a in bonus.prey_names)
+    assert bonus.is_success()  # the chase heuristic catches both prey in this game
+    assert extra[-1] == [50.0] * 4 and not np.any(extra[:-1])
+    with pytest.raises(ValueError, match="success_bonus must be >= 0"):
+        make_env("pursuit", 3, success_bonus=-1.0)
+
+
 def test_pursuers_observe_which_prey_are_caught():
     env = make_env("pursuit", 3)
     observations, _ = env.reset(seed=0)
