@@ -248,19 +248,31 @@ ratio cannot fall much below the GFLOP ratio unless HGATSAC's products run faste
     print(text)
 
 
+PROFILE_TABLE = "## torch.profiler table"
+
+
 def write_profile(steps: int) -> None:
+    """Rewrite train_profile.md's header and table; the written analysis between them stays."""
     table = profile_table(steps)
+    path = RESULTS / "train_profile.md"
+    analysis = ""
+    if path.is_file():
+        text = path.read_text()
+        start, end = text.find("## Summary"), text.find(PROFILE_TABLE)
+        analysis = text[start:end] if 0 <= start < end else ""
     text = f"""# Where an HGATSAC update spends its time
 
 `python -m benchmarks.throughput profile --steps {steps}` on {machine()}, one torch thread:
 torch.profiler over {steps} updates at the paper's sizes (navigation N = 3, batch 1024 agent
 rows, HGAT 128-dim, 4 heads, 3 hops, shared encoder, central critic), operators by self time.
 
+{analysis}{PROFILE_TABLE}
+
 ```
 {table}
 ```
 """
-    (RESULTS / "train_profile.md").write_text(text)
+    path.write_text(text)
     print(text)
 
 
