@@ -210,15 +210,20 @@ def test_the_scripted_team_that_knows_every_position_solves_the_formations(task,
     assert 5 < result["mel"] < 25
 
 
+def chase_actions(env) -> dict:
+    """Every agent's action in a pursuit game: the chase heuristic's pursuers, the scripted prey."""
+    actions = {a: env.from_force(f) for a, f in zip(env.possible_agents, chase(env))}
+    actions.update(env.default_opponent(env, {a: None for a in env.prey_names}))
+    return actions
+
+
 def test_pursuit_shaping_is_the_potential_difference_and_sums_to_its_ends():
     plain, shaped = make_env("pursuit", 3), make_env("pursuit", 3, shaping=2.0, shaping_gamma=1.0)
     plain.reset(seed=4)
     shaped.reset(seed=4)
     start, extra = shaped.potential(), []
     while shaped.agents:
-        forces = chase(shaped)
-        actions = {a: shaped.from_force(f) for a, f in zip(shaped.possible_agents, forces)}
-        actions.update(shaped.default_opponent(shaped, {a: None for a in shaped.prey_names}))
+        actions = chase_actions(shaped)
         _, r_plain, *_ = plain.step(actions)
         _, r_shaped, *_ = shaped.step(actions)
         pursuers = [r_shaped[a] - r_plain[a] for a in shaped.pursuer_names]
@@ -238,9 +243,7 @@ def test_pursuit_success_bonus_goes_to_every_pursuer_at_the_last_catch_only():
     bonus.reset(seed=1)
     extra = []
     while bonus.agents:
-        forces = chase(bonus)
-        actions = {a: bonus.from_force(f) for a, f in zip(bonus.possible_agents, forces)}
-        actions.update(bonus.default_opponent(bonus, {a: None for a in bonus.prey_names}))
+        actions = chase_actions(bonus)
         _, r_plain, *_ = plain.step(actions)
         _, r_bonus, *_ = bonus.step(actions)
         extra.append([r_bonus[a] - r_plain[a] for a in bonus.pursuer_names])
