@@ -42,12 +42,17 @@ ROWS = [
     ),
     ("line N = 5", "the default (force action)", "main_job_line5", "defaults"),
     ("polygon N = 4", "the default (force action)", "main_job_polygon4", "defaults"),
-    ("pursuit N = 4", "the default (shaping c = 10, caught flags observed)", "main_job_pursuit4", "defaults"),
     (
         "pursuit N = 4",
-        "a success bonus of 100 to every pursuer at the last catch (its return counts the bonus)",
-        "bonus_pursuit4",
-        "benchmarks/ablations/pursuit_success_bonus.yaml",
+        "the default (shaping c = 10, success bonus 100, caught flags observed; its return counts the bonus)",
+        "main_job_pursuit4",
+        "defaults",
+    ),
+    (
+        "pursuit N = 4",
+        "no success bonus (the recipe before)",
+        "shaping_pursuit4",
+        "benchmarks/ablations/pursuit_no_bonus.yaml",
     ),
 ]
 
