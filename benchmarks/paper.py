@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 from benchmarks.attempts import kept_seconds, record_attempt
 from benchmarks.stats import mean_std
@@ -120,18 +121,34 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
     return name
 
 
+RUN_KEEPING = ("save_replay_buffer",)  # settings of how a run is kept, not of what it learns
+
+
+def learned_part(settings: dict[str, Any]) -> dict[str, Any]:
+    return {key: value for key, value in settings.items() if key not in RUN_KEEPING}
+
+
 def adopt_main_jobs(results: Path, runs: Path = Path("runs")) -> list[str]:
-    """File the runs of ``benchmarks.main_job`` (HGATSAC on a task's recipe, seeds S) as the laptop
-    grid's HGATSAC cells: they are the same runs (``sb3-hgat train --task T --seed S``)."""
+    """File the runs of ``benchmarks.main_job`` as the laptop grid's HGATSAC cells where they are
+    the same runs: their settings (``hyperparams.yaml``) are the cell's. A run on another recipe
+    or budget (a ``--hyperparams`` file) is not adopted, and a cell adopted from it before is removed."""
     adopted = []
     for finished in sorted(runs.glob("main_job_*/seed*/wall_clock.json")):
         folder = finished.parent
         result = json.loads((folder / "evaluation.json").read_text())
         seed = int(folder.name.removeprefix("seed"))
         name = run_name("hgatsac", result["task"], result["n_agents"], seed)
+        path = results / "paper_runs" / "laptop" / f"{name}.json"
+        settings = yaml.safe_load((folder / "hyperparams.yaml").read_text())
+        cell = yaml.safe_load(
+            yaml.safe_dump(cell_config("hgatsac", result["task"], result["n_agents"], seed, "laptop"))
+        )
+        if learned_part(settings) != learned_part(cell):
+            if path.is_file() and json.loads(path.read_text()).get("adopted_from") == str(folder):
+                path.unlink()
+            continue
         minutes = json.loads(finished.read_text())["command_seconds"] / 60
         result.update(algo="hgatsac", seed=seed, budget="laptop", minutes=minutes, adopted_from=str(folder))
-        path = results / "paper_runs" / "laptop" / f"{name}.json"
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(result, indent=2))
         adopted.append(name)

@@ -109,3 +109,27 @@ def test_a_curriculum_killed_in_its_second_stage_keeps_the_first(tmp_path, monke
     # 450 agent-steps in whole VecEnv steps: 45 of 10 agent-steps, then 23 of 20, as an unbroken run
     assert [(s["stage"], s["timesteps"]) for s in report["curriculum"]["stages"]] == [(5, 450), (10, 460)]
     assert "scratch" not in report["curriculum"]  # Table 3's from-scratch run is a cell of its own
+
+
+def test_main_job_runs_become_laptop_cells_only_when_their_settings_are_the_cells(tmp_path):
+    import yaml
+
+    from benchmarks.paper import adopt_main_jobs, cell_config
+
+    def finished_run(folder, task, n_agents, settings):
+        folder.mkdir(parents=True)
+        (folder / "hyperparams.yaml").write_text(yaml.safe_dump(settings))
+        (folder / "evaluation.json").write_text(json.dumps({"task": task, "n_agents": n_agents, "success_rate": 0.5}))
+        (folder / "wall_clock.json").write_text(json.dumps({"command_seconds": 60.0}))
+
+    recipe = {**cell_config("hgatsac", "navigation", 3, 0, "laptop"), "save_replay_buffer": True}
+    finished_run(tmp_path / "runs" / "main_job_navigation3" / "seed0", "navigation", 3, recipe)
+    longer = {**cell_config("hgatsac", "navigation", 7, 0, "laptop"), "timesteps": 1_500_000}
+    finished_run(tmp_path / "runs" / "main_job_navigation7_long" / "seed0", "navigation", 7, longer)
+    cells = tmp_path / "results" / "paper_runs" / "laptop"
+    cells.mkdir(parents=True)
+    stale = cells / "hgatsac-navigation7-seed0.json"  # adopted before the check existed
+    stale.write_text(json.dumps({"adopted_from": str(tmp_path / "runs" / "main_job_navigation7_long" / "seed0")}))
+    assert adopt_main_jobs(tmp_path / "results", tmp_path / "runs") == ["hgatsac-navigation3-seed0"]
+    assert json.loads((cells / "hgatsac-navigation3-seed0.json").read_text())["minutes"] == 1.0
+    assert not stale.exists()
