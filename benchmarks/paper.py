@@ -139,7 +139,8 @@ def adopt_main_jobs(results: Path, runs: Path = Path("runs")) -> list[str]:
         seed = int(folder.name.removeprefix("seed"))
         name = run_name("hgatsac", result["task"], result["n_agents"], seed)
         path = results / "paper_runs" / "laptop" / f"{name}.json"
-        settings = yaml.safe_load((folder / "hyperparams.yaml").read_text())
+        # runs from before the algo setting existed were HGATSAC's
+        settings = {"algo": "hgatsac", **yaml.safe_load((folder / "hyperparams.yaml").read_text())}
         cell = yaml.safe_load(
             yaml.safe_dump(cell_config("hgatsac", result["task"], result["n_agents"], seed, "laptop"))
         )
