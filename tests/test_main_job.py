@@ -40,4 +40,6 @@ def test_a_killed_seed_resumes_with_its_buffer_and_keeps_its_wall_clock(tmp_path
     assert len((out / "attempts.jsonl").read_text().splitlines()) == 2
     summary = summarise(tmp_path / "runs", None, str(tmp_path / "tiny.yaml"))
     # the work kept: the first attempt up to its checkpoint at 792, then all of the second
-    assert summary["seeds"] == [0] and 0 < summary["runs"][0]["command_minutes"] < (time.time() - began) / 60
+    kept = json.loads((out / "wall_clock.json").read_text())["command_seconds"]
+    assert 0 < kept < time.time() - began
+    assert summary["seeds"] == [0] and summary["runs"][0]["command_minutes"] == round(kept / 60, 2)

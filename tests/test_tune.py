@@ -133,6 +133,18 @@ def test_a_nan_or_raising_objective_fails_its_trial_and_the_study_goes_on(tmp_pa
     assert study.best_value == 0.5
 
 
+def test_a_trial_names_its_worker_from_its_creation(tmp_path, monkeypatch):
+    import tune.worker
+    from tune.storage import worker_name
+
+    study, named_at_start = make_study(tmp_path), []
+    monkeypatch.setattr(tune.worker, "mark_worker", lambda trial: named_at_start.append(trial.user_attrs.get("worker")))
+    run_worker(study, lambda trial: trial.suggest_float("x", 0, 1), n_trials=2, log=lambda _: None)
+    # a worker killed before mark_worker still leaves a trial that says whose it was
+    assert named_at_start == [worker_name()] * 2
+    assert [t.state for t in study.trials] == [TrialState.COMPLETE] * 2
+
+
 def worker(storage, name, base_yaml, n_trials, extra=()):
     args = tune_args(storage, name, base_yaml, n_trials, ["--max-total-trials", str(n_trials), *extra])
     return subprocess.Popen([sys.executable, "-m", "tune", *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)

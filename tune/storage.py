@@ -55,9 +55,13 @@ def open_storage(spec: str | None) -> BaseStorage:
         raise StorageError(f"cannot reach the database at {spec!r}: {first_line}") from error
 
 
+def worker_name() -> str:
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
 def mark_worker(trial: optuna.Trial) -> None:
     """Record which process runs a trial, so a later worker on this host can tell it died."""
-    trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
+    trial.set_user_attr("worker", worker_name())
 
 
 def fail_dead_workers_trials(study: optuna.Study) -> list[int]:

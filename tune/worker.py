@@ -16,7 +16,7 @@ from collections.abc import Callable
 import optuna
 from optuna.trial import TrialState
 
-from tune.storage import fail_dead_workers_trials, heartbeat, mark_worker
+from tune.storage import fail_dead_workers_trials, heartbeat, mark_worker, worker_name
 
 FINISHED = (TrialState.COMPLETE, TrialState.PRUNED)
 CAP_REACHED = "cap reached"
@@ -54,6 +54,9 @@ def run_worker(
     while done < n_trials and n_finished(study) < cap:
         with warnings.catch_warnings():  # Optuna warns that heartbeats belong to optimize(); we beat ourselves
             warnings.simplefilter("ignore", UserWarning)
+            # the trial is created with this worker's name on it: killed between ask and
+            # mark_worker, an unnamed RUNNING trial could not be told from a live one
+            study.enqueue_trial({}, user_attrs={"worker": worker_name()})
             trial = study.ask()
         earlier = [
             t
