@@ -40,6 +40,6 @@ def test_a_killed_seed_resumes_with_its_buffer_and_keeps_its_wall_clock(tmp_path
     assert len((out / "attempts.jsonl").read_text().splitlines()) == 2
     summary = summarise(tmp_path / "runs", None, str(tmp_path / "tiny.yaml"))
     # the work kept: the first attempt up to its checkpoint at 792, then all of the second
-    kept = json.loads((out / "wall_clock.json").read_text())["command_seconds"]
-    assert 0 < kept < time.time() - began
+    kept = json.loads((out / "wall_clock.json").read_text())["command_seconds"]  # rounded to 0.1 s
+    assert 0 < kept <= round(time.time() - began, 1)  # rounding keeps the order of kept < elapsed
     assert summary["seeds"] == [0] and summary["runs"][0]["command_minutes"] == round(kept / 60, 2)
