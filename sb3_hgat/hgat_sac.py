@@ -147,7 +147,9 @@ class HGATSAC(TeamAlgorithm, SAC):
 
     def _setup_model(self) -> None:
         super()._setup_model()
-        self.actor.n_agents = self.n_agents  # how the communicating actor splits its rows into teams
+        for actor in (self.actor, self.policy.actor_average):
+            if actor is not None:
+                actor.n_agents = self.n_agents  # how the communicating actor splits its rows into teams
 
     def train(self, gradient_steps: int, batch_size: int = 1024) -> None:
         self.policy.set_training_mode(True)
@@ -219,6 +221,7 @@ class HGATSAC(TeamAlgorithm, SAC):
             self.actor.optimizer.zero_grad()
             actor_loss.backward()
             self.actor.optimizer.step()
+            self.policy.update_actor_average()
 
             if gradient_step % self.target_update_interval == 0:
                 polyak_update(*self.policy.target_parameters(), self.tau)

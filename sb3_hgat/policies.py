@@ -33,7 +33,8 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.policies import BaseModel
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
-from stable_baselines3.common.type_aliases import Schedule
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN, Actor, SACPolicy
 from torch import nn
 from torch.distributions import Normal
@@ -343,6 +344,11 @@ class HGATPolicy(SACPolicy):
     :param communication_hops: rounds of messages among teammates in the actor (paper: 3; 0: none).
     :param communication_heads: attention heads of the messages.
     :param communication_radius: agents hear teammates within this distance only (None: all).
+    :param actor_averaging: Polyak coefficient of an averaged copy of the actor, its encoder
+        included (``actor_average``), updated after every actor step; deterministic actions
+        (``predict(deterministic=True)``, evaluation) come from it, exploration and the updates from
+        the trained actor. The trained policy swings between evaluations; its average does less.
+        None: no copy, deterministic actions from the trained actor.
     """
 
     actor: HGATActor
@@ -360,10 +366,17 @@ class HGATPolicy(SACPolicy):
         communication_hops: int = 0,
         communication_heads: int = 4,
         communication_radius: float | None = None,
+        actor_averaging: float | None = None,
         **kwargs: Any,
     ) -> None:
         if critic not in CRITICS:
             raise ValueError(f"critic must be one of {CRITICS}, got {critic!r}")
+        if actor_averaging is not None and not 0.0 < actor_averaging <= 1.0:
+            raise ValueError(
+                f"actor_averaging is a Polyak coefficient in (0, 1] (e.g. 0.001), or None for no averaged actor; "
+                f"got {actor_averaging}"
+            )
+        self.actor_averaging = actor_averaging
         self.critic_type = critic
         self.critic_heads = critic_heads
         self.communication = {
@@ -385,8 +398,18 @@ class HGATPolicy(SACPolicy):
         )
 
     def _build(self, lr_schedule: Schedule) -> None:
-        if not self.share_features_extractor:
-            return super()._build(lr_schedule)
+        if self.share_features_extractor:
+            self._build_shared(lr_schedule)
+        else:
+            super()._build(lr_schedule)
+        self.actor_average: HGATActor | None = None
+        if self.actor_averaging is not None:
+            self.actor_average = self.make_actor()  # an encoder of its own: the average's, not the critic's
+            self.actor_average.load_state_dict(self.actor.state_dict())
+            self.actor_average.requires_grad_(False)
+            self.actor_average.set_training_mode(False)
+
+    def _build_shared(self, lr_schedule: Schedule) -> None:
         # the critic owns the encoder and its optimizer trains it; the actor's optimizer does not
         self.critic = self.make_critic()
         self.actor = self.make_actor(features_extractor=self.critic.features_extractor)
@@ -412,6 +435,30 @@ class HGATPolicy(SACPolicy):
 
             pairs = self._target_pairs = (tracked(self.critic), tracked(self.critic_target))
         return pairs
+
+    def update_actor_average(self) -> None:
+        """actor_average <- (1 - actor_averaging) actor_average + actor_averaging actor."""
+        if self.actor_average is None:
+            return
+        pairs = vars(self).get("_average_pairs")
+        if pairs is None:
+            pairs = self._average_pairs = (list(self.actor.parameters()), list(self.actor_average.parameters()))
+        polyak_update(*pairs, self.actor_averaging)
+
+    def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> torch.Tensor:
+        actor = self.actor_average if deterministic and self.actor_average is not None else self.actor
+        return actor(observation, deterministic)
+
+    def load_state_dict(self, state_dict: dict[str, Any], strict: bool = True, assign: bool = False) -> Any:
+        """A model saved without an averaged actor loads into a policy with one: it starts as the actor."""
+        if self.actor_average is not None and not any(key.startswith("actor_average.") for key in state_dict):
+            copied = {
+                "actor_average." + key[len("actor.") :]: value
+                for key, value in state_dict.items()
+                if key.startswith("actor.")
+            }
+            state_dict = {**state_dict, **copied}
+        return super().load_state_dict(state_dict, strict=strict, assign=assign)
 
     def set_training_mode(self, mode: bool) -> None:
         """SB3's (actor and critic in train or eval mode) as one flat loop over their modules.
@@ -439,6 +486,7 @@ class HGATPolicy(SACPolicy):
             share_features_extractor=self.share_features_extractor,
             critic=self.critic_type,
             critic_heads=self.critic_heads,
+            actor_averaging=self.actor_averaging,
             **self.communication,
         )
         return data

@@ -200,6 +200,72 @@ def test_transfer_from_3_to_5_agents_keeps_every_weight(tmp_path):
         HGATSAC.load(tmp_path / "nav3", env=make_vec_env("pursuit", 3, n_envs=1))
 
 
+@pytest.mark.parametrize("shared", [True, False])
+def test_the_averaged_actor_tracks_the_actor_by_polyak_and_gives_the_deterministic_actions(shared):
+    env = make_vec_env("navigation", 3, n_envs=2, seed=0)
+    start = tiny_model(env, policy_kwargs={"actor_averaging": 0.01, "share_features_extractor": shared})
+    initial = [p.clone() for p in start.actor.parameters()]
+    torch.testing.assert_close(
+        torch.nn.utils.parameters_to_vector(start.policy.actor_average.parameters()),
+        torch.nn.utils.parameters_to_vector(initial),
+    )
+    # one update by hand: the average moves 1 % of the way to the trained actor
+    with torch.no_grad():
+        for p in start.actor.parameters():
+            p.add_(1.0)
+    start.policy.update_actor_average()
+    for before, averaged in zip(initial, start.policy.actor_average.parameters()):
+        torch.testing.assert_close(averaged, before + 0.01)
+    with torch.no_grad():
+        for p, before in zip(start.actor.parameters(), initial):
+            p.copy_(before)
+    model = start.learn(600)
+    trained = torch.nn.utils.parameters_to_vector(model.actor.parameters())
+    averaged = torch.nn.utils.parameters_to_vector(model.policy.actor_average.parameters())
+    assert not torch.allclose(trained, averaged)
+    assert not any(p.requires_grad for p in model.policy.actor_average.parameters())
+    obs = torch.as_tensor(env.reset())
+    with torch.no_grad():
+        expected = model.policy.actor_average(obs, deterministic=True).numpy()
+        exploring = model.policy.actor(obs, deterministic=True).numpy()
+    np.testing.assert_allclose(
+        model.predict(obs.numpy(), deterministic=True)[0], model.policy.unscale_action(expected), atol=1e-6
+    )
+    assert not np.allclose(expected, exploring)
+
+
+def test_with_averaging_1_the_average_is_the_actor():
+    model = tiny_model(make_vec_env("line", 3, n_envs=2, seed=0), policy_kwargs={"actor_averaging": 1.0}).learn(500)
+    for trained, averaged in zip(model.actor.parameters(), model.policy.actor_average.parameters()):
+        torch.testing.assert_close(averaged, trained, rtol=0, atol=0)
+
+
+def test_the_averaged_actor_is_saved_loaded_and_transferred(tmp_path):
+    model = tiny_model(make_vec_env("navigation", 3, n_envs=2, seed=0), policy_kwargs={"actor_averaging": 0.05})
+    model.learn(400).save(tmp_path / "nav3")
+    moved = HGATSAC.load(tmp_path / "nav3", env=make_vec_env("navigation", 5, n_envs=2, seed=0))
+    assert moved.policy.actor_averaging == 0.05
+    for (name, a), (_, b) in zip(model.policy.state_dict().items(), moved.policy.state_dict().items()):
+        torch.testing.assert_close(a, b, msg=name)
+
+
+def test_weights_saved_without_an_averaged_actor_load_with_one_that_starts_as_their_actor():
+    # what a model saved before the averaged actor existed gives the policy when it loads
+    env = make_vec_env("navigation", 3, n_envs=2, seed=0)
+    old = tiny_model(env).learn(300).policy.state_dict()
+    assert not any(key.startswith("actor_average.") for key in old)
+    policy = tiny_model(env, policy_kwargs={"actor_averaging": 0.01}).policy
+    policy.load_state_dict(old)
+    for trained, averaged in zip(policy.actor.parameters(), policy.actor_average.parameters()):
+        torch.testing.assert_close(averaged, trained, rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.1, 1.5])
+def test_an_averaging_coefficient_outside_0_1_is_refused(bad):
+    with pytest.raises(ValueError, match="actor_averaging is a Polyak coefficient in \\(0, 1\\]"):
+        tiny_model(make_vec_env("navigation", 3, n_envs=1, seed=0), policy_kwargs={"actor_averaging": bad})
+
+
 def test_a_raw_mpe2_parallel_env_is_accepted():
     model = tiny_model(simple_spread_v3.parallel_env(N=3, continuous_actions=True), learning_starts=50)
     assert model.n_agents == 3
