@@ -19,7 +19,9 @@ import numpy as np
 from benchmarks.stats import mean_std
 
 RESULTS = Path(__file__).parent / "results"
-# (task, change, runs folder, settings file): rows of one task compare against its first
+# (task, change, runs folder, settings file[, actor]): rows of one task compare against its first.
+# actor "trained": the runs' deterministic actions from the trained actor, not its average
+# (HGATPolicy's actor_averaging), so a pair of rows compares the two on the same training runs
 ROWS = [
     ("navigation N = 3", "the default (force action)", "main_job_navigation3", "defaults"),
     (
@@ -40,6 +42,19 @@ ROWS = [
         "lr_decay_navigation3",
         "benchmarks/ablations/lr_decay.yaml",
     ),
+    (
+        "navigation N = 3",
+        "deterministic actions from the actor averaged over updates (actor_averaging 0.001)",
+        "averaged_navigation3",
+        "benchmarks/ablations/actor_averaging.yaml",
+    ),
+    (
+        "navigation N = 3",
+        "the same runs, deterministic actions from the trained actor",
+        "averaged_navigation3",
+        "benchmarks/ablations/actor_averaging.yaml",
+        "trained",
+    ),
     ("line N = 5", "the default (force action)", "main_job_line5", "defaults"),
     ("polygon N = 4", "the default (force action)", "main_job_polygon4", "defaults"),
     (
@@ -57,7 +72,9 @@ ROWS = [
 ]
 
 
-def evaluate_runs(name: str, episodes: int) -> list[dict]:
+def evaluate_runs(name: str, episodes: int, actor: str = "averaged") -> list[dict]:
+    """Every finished seed of ``runs/<name>/`` on the held-out games; ``actor="trained"`` plays the
+    trained actor where the model has an averaged one."""
     from sb3_hgat.evaluation import evaluate
     from sb3_hgat.experiment import EVAL_SEED, load_for_task, make_eval_envs
 
@@ -66,6 +83,8 @@ def evaluate_runs(name: str, episodes: int) -> list[dict]:
         if not (folder / "model.zip").is_file():
             continue
         model, config = load_for_task(str(folder / "model.zip"), None, None, lambda c: make_eval_envs(c, episodes))
+        if actor == "trained" and getattr(model.policy, "actor_average", None) is not None:
+            model.policy.actor_average = None  # predict falls back on the trained actor
         env = model.get_env()
         env.seed(EVAL_SEED)  # loading re-seeded it with the training seed
         result = evaluate(model, env, episodes)
@@ -92,8 +111,8 @@ def main() -> None:
         "| agent-steps | minutes per run |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for task, change, name, settings in ROWS:
-        runs = evaluate_runs(name, args.episodes)
+    for task, change, name, settings, *actor in ROWS:
+        runs = evaluate_runs(name, args.episodes, *actor)
         if not runs:
             lines.append(f"| {task} | {change} | {settings} | – | not run | | | | | | |")
             continue

@@ -5,6 +5,10 @@ Observation: self [position, velocity]; groups ``agents`` (the N - 1 teammates) 
 Reward: MPE2's (half the shared negative sum of landmark-to-nearest-agent distances, half the
 agent's own collision penalty).
 Success: every landmark within 0.1 of some agent; the episode ends there.
+Optional success bonus (``success_bonus=b``, off by default): b to every agent at the step of
+success. The rule's edge is otherwise a faint signal: the distance term differs by a few hundredths
+a step between 0.1 and 0.15, and the learned teams came within 0.2 in 99.7 % of episodes but
+within 0.1 in 85.7 %.
 """
 
 from __future__ import annotations
@@ -21,7 +25,17 @@ COVER_RADIUS = 0.1
 
 
 class NavigationEnv(MPEGraphEnv):
-    def __init__(self, n_agents: int = 3, max_cycles: int = 25, render_mode: str | None = None, **kwargs: Any):
+    def __init__(
+        self,
+        n_agents: int = 3,
+        max_cycles: int = 25,
+        render_mode: str | None = None,
+        success_bonus: float = 0.0,
+        **kwargs: Any,
+    ):
+        if success_bonus < 0:
+            raise ValueError(f"success_bonus must be >= 0, got {success_bonus}")
+        self.success_bonus = success_bonus
         raw = simple_spread_v3.raw_env(N=n_agents, max_cycles=max_cycles, continuous_actions=True)
         groups = {"agents": range(n_agents), "landmarks": range(n_agents, 2 * n_agents)}
         super().__init__(raw, groups=groups, max_cycles=max_cycles, render_mode=render_mode, **kwargs)
@@ -37,6 +51,12 @@ class NavigationEnv(MPEGraphEnv):
 
     def is_success(self) -> bool:
         return self.success_distance() < COVER_RADIUS
+
+    def rewards(self) -> list[float]:
+        rewards = super().rewards()
+        if self.success_bonus and self.is_success():  # the episode ends here
+            return [reward + self.success_bonus for reward in rewards]
+        return rewards
 
 
 def scripted_navigation(observations: np.ndarray, n_agents: int, gain: float = 4.0, damping: float = 1.0) -> np.ndarray:

@@ -254,6 +254,24 @@ def test_pursuit_success_bonus_goes_to_every_pursuer_at_the_last_catch_only():
         make_env("pursuit", 3, success_bonus=-1.0)
 
 
+def test_navigation_success_bonus_goes_to_every_agent_at_success_only():
+    from envs.scripted import scripted_actions
+
+    plain, bonus = make_env("navigation", 3), make_env("navigation", 3, success_bonus=5.0)
+    plain.reset(seed=2)
+    bonus.reset(seed=2)
+    extra = []
+    while bonus.agents:
+        actions = dict(zip(bonus.possible_agents, scripted_actions(bonus)))
+        _, r_plain, *_ = plain.step(actions)
+        _, r_bonus, *_ = bonus.step(actions)
+        extra.append([r_bonus[a] - r_plain[a] for a in bonus.possible_agents])
+    assert bonus.is_success()  # the scripted team covers every landmark in this game
+    assert extra[-1] == pytest.approx([5.0] * 3) and not np.any(extra[:-1])
+    with pytest.raises(ValueError, match="success_bonus must be >= 0"):
+        make_env("navigation", 3, success_bonus=-1.0)
+
+
 def test_pursuers_observe_which_prey_are_caught():
     env = make_env("pursuit", 3)
     observations, _ = env.reset(seed=0)
