@@ -404,7 +404,8 @@ class HGATPolicy(SACPolicy):
             super()._build(lr_schedule)
         self.actor_average: HGATActor | None = None
         if self.actor_averaging is not None:
-            self.actor_average = self.make_actor()  # an encoder of its own: the average's, not the critic's
+            with torch.random.fork_rng(devices=[]):  # its random init is overwritten: leave the seed's stream as it was
+                self.actor_average = self.make_actor()  # an encoder of its own: the average's, not the critic's
             self.actor_average.load_state_dict(self.actor.state_dict())
             self.actor_average.requires_grad_(False)
             self.actor_average.set_training_mode(False)

@@ -234,6 +234,14 @@ def test_the_averaged_actor_tracks_the_actor_by_polyak_and_gives_the_determinist
     assert not np.allclose(expected, exploring)
 
 
+def test_averaging_leaves_the_training_run_as_it_was():
+    def trained_actor(**policy_kwargs):
+        model = tiny_model(make_vec_env("navigation", 3, n_envs=2, seed=0), policy_kwargs=policy_kwargs).learn(500)
+        return torch.nn.utils.parameters_to_vector(model.actor.parameters())
+
+    torch.testing.assert_close(trained_actor(actor_averaging=0.01), trained_actor(), rtol=0, atol=0)
+
+
 def test_with_averaging_1_the_average_is_the_actor():
     model = tiny_model(make_vec_env("line", 3, n_envs=2, seed=0), policy_kwargs={"actor_averaging": 1.0}).learn(500)
     for trained, averaged in zip(model.actor.parameters(), model.policy.actor_average.parameters()):
