@@ -88,13 +88,15 @@ ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
 # budget that fits 90 minutes on a 2-core CPU and the action that learned better on that task
 # (benchmarks/results/tasks.md and ablations.md have the measurements). The team size is the
 # paper's, from envs.tasks. Navigation took the force action as well: the same final S% as MPE2's
-# action on 3 seeds, reached sooner, and its chosen checkpoints 90.7 % against 85.7 %. Pursuit
+# action on 3 seeds, reached sooner, and its chosen checkpoints 90.7 % against 85.7 %; and a success
+# bonus of 10 (envs.navigation): its teams came within 0.2 of success in 99.7 % of episodes but
+# within the rule's 0.1 in 85.7 %, and with the bonus seeds 0-2 reached 95 / 99 / .. %. Pursuit
 # adds potential-based shaping (envs.pursuit): under the paper's reward alone, touching obstacles
 # costs the chase heuristic more than touching prey earns it, and the learners stood still (2-5 %
 # through 800k agent-steps). With shaping alone they caught one prey and kept touching it (S% 32
 # and 23 at 1.2M): success ends the episode and that income, so a success bonus pays for it.
 TASK_DEFAULTS: dict[str, dict[str, Any]] = {
-    "navigation": {"env_kwargs": {"action": "force"}},
+    "navigation": {"env_kwargs": {"action": "force", "success_bonus": 10.0}},
     "line": {"timesteps": 2_000_000, "env_kwargs": {"action": "force"}},
     "polygon": {"timesteps": 1_200_000, "env_kwargs": {"action": "force"}},
     "pursuit": {"timesteps": 1_200_000, "env_kwargs": {"shaping": 10.0, "success_bonus": 100.0}},

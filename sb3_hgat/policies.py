@@ -347,8 +347,9 @@ class HGATPolicy(SACPolicy):
     :param actor_averaging: Polyak coefficient of an averaged copy of the actor, its encoder
         included (``actor_average``), updated after every actor step; deterministic actions
         (``predict(deterministic=True)``, evaluation) come from it, exploration and the updates from
-        the trained actor. The trained policy swings between evaluations; its average does less.
-        None: no copy, deterministic actions from the trained actor.
+        the trained actor. The trained policy swings between evaluations; its average does less
+        (navigation N = 3: S% 80-99 from 200k agent-steps on, against 49-96). Default 0.001, about
+        the last thousand updates; None: no copy, deterministic actions from the trained actor.
     """
 
     actor: HGATActor
@@ -366,7 +367,7 @@ class HGATPolicy(SACPolicy):
         communication_hops: int = 0,
         communication_heads: int = 4,
         communication_radius: float | None = None,
-        actor_averaging: float | None = None,
+        actor_averaging: float | None = 0.001,
         **kwargs: Any,
     ) -> None:
         if critic not in CRITICS:

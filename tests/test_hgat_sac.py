@@ -239,7 +239,7 @@ def test_averaging_leaves_the_training_run_as_it_was():
         model = tiny_model(make_vec_env("navigation", 3, n_envs=2, seed=0), policy_kwargs=policy_kwargs).learn(500)
         return torch.nn.utils.parameters_to_vector(model.actor.parameters())
 
-    torch.testing.assert_close(trained_actor(actor_averaging=0.01), trained_actor(), rtol=0, atol=0)
+    torch.testing.assert_close(trained_actor(actor_averaging=0.01), trained_actor(actor_averaging=None), rtol=0, atol=0)
 
 
 def test_with_averaging_1_the_average_is_the_actor():
@@ -260,7 +260,7 @@ def test_the_averaged_actor_is_saved_loaded_and_transferred(tmp_path):
 def test_weights_saved_without_an_averaged_actor_load_with_one_that_starts_as_their_actor():
     # what a model saved before the averaged actor existed gives the policy when it loads
     env = make_vec_env("navigation", 3, n_envs=2, seed=0)
-    old = tiny_model(env).learn(300).policy.state_dict()
+    old = tiny_model(env, policy_kwargs={"actor_averaging": None}).learn(300).policy.state_dict()
     assert not any(key.startswith("actor_average.") for key in old)
     policy = tiny_model(env, policy_kwargs={"actor_averaging": 0.01}).policy
     policy.load_state_dict(old)
