@@ -1,6 +1,11 @@
 # Navigation with 7 agents (the paper's Table 2, second column), measured with MPE2's action (the
-# navigation default then); the navigation recipe otherwise
+# navigation default then), before navigation's success bonus and the averaged actor (both off
+# here); the navigation recipe otherwise
 task: navigation
 n_agents: 7
+algorithm:
+  policy_kwargs:
+    actor_averaging: null
 env_kwargs:
   action: mpe
+  success_bonus: 0.0
