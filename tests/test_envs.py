@@ -217,38 +217,43 @@ def chase_actions(env) -> dict:
     return actions
 
 
-def test_pursuit_shaping_is_the_potential_difference_and_sums_to_its_ends():
-    plain, shaped = make_env("pursuit", 3), make_env("pursuit", 3, shaping=2.0, shaping_gamma=1.0)
-    plain.reset(seed=4)
-    shaped.reset(seed=4)
-    start, extra = shaped.potential(), []
-    while shaped.agents:
-        actions = chase_actions(shaped)
+def reward_changes(task: str, n_agents: int, seed: int, act, **kwargs) -> tuple:
+    """One game of ``task`` played twice with the same actions, plain and with ``kwargs``: the
+    changed game at its end, and per step every agent's reward minus its plain reward."""
+    plain, changed = make_env(task, n_agents), make_env(task, n_agents, **kwargs)
+    plain.reset(seed=seed)
+    changed.reset(seed=seed)
+    steps = []
+    while changed.agents:
+        actions = act(changed)
         _, r_plain, *_ = plain.step(actions)
-        _, r_shaped, *_ = shaped.step(actions)
-        pursuers = [r_shaped[a] - r_plain[a] for a in shaped.pursuer_names]
+        _, r_changed, *_ = changed.step(actions)
+        steps.append({a: r_changed[a] - r_plain[a] for a in changed.possible_agents})
+    return changed, steps
+
+
+def test_pursuit_shaping_is_the_potential_difference_and_sums_to_its_ends():
+    start = make_env("pursuit", 3)
+    start.reset(seed=4)
+    shaped, steps = reward_changes("pursuit", 3, 4, chase_actions, shaping=2.0, shaping_gamma=1.0)
+    extra = []
+    for step in steps:
+        pursuers = [step[a] for a in shaped.pursuer_names]
         assert max(pursuers) == pytest.approx(min(pursuers))  # the same term for every pursuer
-        assert all(r_shaped[a] == r_plain[a] for a in shaped.prey_names)  # the prey's rewards untouched
+        assert all(step[a] == 0 for a in shaped.prey_names)  # the prey's rewards untouched
         extra.append(pursuers[0])
     # with gamma = 1 the terms telescope: c (Phi(s_T) - Phi(s_0)); Phi is 0 once every prey is caught
-    assert sum(extra) == pytest.approx(2.0 * (shaped.potential() - start))
-    assert start < 0 and (shaped.potential() == 0) == shaped.is_success()
+    assert sum(extra) == pytest.approx(2.0 * (shaped.potential() - start.potential()))
+    assert start.potential() < 0 and (shaped.potential() == 0) == shaped.is_success()
     with pytest.raises(ValueError, match="shaping_gamma in \\(0, 1\\] \\(the learner's gamma\\)"):
         make_env("pursuit", 3, shaping=1.0, shaping_gamma=0.0)
 
 
 def test_pursuit_success_bonus_goes_to_every_pursuer_at_the_last_catch_only():
-    plain, bonus = make_env("pursuit", 4), make_env("pursuit", 4, success_bonus=50.0)
-    plain.reset(seed=1)
-    bonus.reset(seed=1)
-    extra = []
-    while bonus.agents:
-        actions = chase_actions(bonus)
-        _, r_plain, *_ = plain.step(actions)
-        _, r_bonus, *_ = bonus.step(actions)
-        extra.append([r_bonus[a] - r_plain[a] for a in bonus.pursuer_names])
-        assert all(r_bonus[a] == r_plain[a] for a in bonus.prey_names)
+    bonus, steps = reward_changes("pursuit", 4, 1, chase_actions, success_bonus=50.0)
     assert bonus.is_success()  # the chase heuristic catches both prey in this game
+    assert all(step[a] == 0 for step in steps for a in bonus.prey_names)
+    extra = [[step[a] for a in bonus.pursuer_names] for step in steps]
     assert extra[-1] == [50.0] * 4 and not np.any(extra[:-1])
     with pytest.raises(ValueError, match="success_bonus must be >= 0"):
         make_env("pursuit", 3, success_bonus=-1.0)
@@ -257,16 +262,12 @@ def test_pursuit_success_bonus_goes_to_every_pursuer_at_the_last_catch_only():
 def test_navigation_success_bonus_goes_to_every_agent_at_success_only():
     from envs.scripted import scripted_actions
 
-    plain, bonus = make_env("navigation", 3), make_env("navigation", 3, success_bonus=5.0)
-    plain.reset(seed=2)
-    bonus.reset(seed=2)
-    extra = []
-    while bonus.agents:
-        actions = dict(zip(bonus.possible_agents, scripted_actions(bonus)))
-        _, r_plain, *_ = plain.step(actions)
-        _, r_bonus, *_ = bonus.step(actions)
-        extra.append([r_bonus[a] - r_plain[a] for a in bonus.possible_agents])
+    def scripted(game):
+        return dict(zip(game.possible_agents, scripted_actions(game)))
+
+    bonus, steps = reward_changes("navigation", 3, 2, scripted, success_bonus=5.0)
     assert bonus.is_success()  # the scripted team covers every landmark in this game
+    extra = [list(step.values()) for step in steps]
     assert extra[-1] == pytest.approx([5.0] * 3) and not np.any(extra[:-1])
     with pytest.raises(ValueError, match="success_bonus must be >= 0"):
         make_env("navigation", 3, success_bonus=-1.0)
