@@ -116,7 +116,9 @@ def main() -> None:
         "picks among the last five (one every 50 000 agent-steps) by S% on 50 *validation* games (seeds",
         "20000+, apart from the test games), as SB3's `EvalCallback(best_model_save_path=...)` would: the",
         "policies swing between evaluations, so the final model alone is a draw. MEL and return: final model.",
-        "Target met?: final / chosen.",
+        "Target met?: final / chosen. Deterministic actions come from the averaged actor (HGATPolicy's",
+        "`actor_averaging`, 0.001 by default) in the runs made since it exists (navigation, pursuit); line",
+        "and polygon ran before it, so theirs are the trained actor's.",
         "",
         "| task | N | S% per seed (final model) | S% mean ± std | S% of the chosen checkpoint, per seed: mean ± std "
         "| MEL | return | ceiling S% | paper S% | target met? | budget (agent-steps) | minutes per run |",
