@@ -131,8 +131,13 @@ def learned_part(settings: dict[str, Any]) -> dict[str, Any]:
 def adopt_main_jobs(results: Path, runs: Path = Path("runs")) -> list[str]:
     """File the runs of ``benchmarks.main_job`` as the laptop grid's HGATSAC cells where they are
     the same runs: their settings (``hyperparams.yaml``) are the cell's. A run on another recipe
-    or budget (a ``--hyperparams`` file) is not adopted, and a cell adopted from it before is removed."""
+    or budget (a ``--hyperparams`` file) is not adopted, and a cell adopted from it before is removed,
+    as is a cell whose run folder holds no finished run any more (moved away, or run again)."""
     adopted = []
+    for cell_file in sorted((results / "paper_runs" / "laptop").glob("hgatsac-*.json")):
+        source = json.loads(cell_file.read_text()).get("adopted_from")
+        if source is not None and not (Path(source) / "wall_clock.json").is_file():
+            cell_file.unlink()
     for finished in sorted(runs.glob("main_job_*/seed*/wall_clock.json")):
         folder = finished.parent
         result = json.loads((folder / "evaluation.json").read_text())

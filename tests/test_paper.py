@@ -130,6 +130,9 @@ def test_main_job_runs_become_laptop_cells_only_when_their_settings_are_the_cell
     cells.mkdir(parents=True)
     stale = cells / "hgatsac-navigation7-seed0.json"  # adopted before the check existed
     stale.write_text(json.dumps({"adopted_from": str(tmp_path / "runs" / "main_job_navigation7_long" / "seed0")}))
+    moved = cells / "hgatsac-pursuit4-seed1.json"  # its run was moved away, or is being run again
+    moved.write_text(json.dumps({"adopted_from": str(tmp_path / "runs" / "main_job_pursuit4" / "seed1")}))
+    (tmp_path / "runs" / "main_job_pursuit4" / "seed1").mkdir(parents=True)
     assert adopt_main_jobs(tmp_path / "results", tmp_path / "runs") == ["hgatsac-navigation3-seed0"]
     assert json.loads((cells / "hgatsac-navigation3-seed0.json").read_text())["minutes"] == 1.0
-    assert not stale.exists()
+    assert not stale.exists() and not moved.exists()
