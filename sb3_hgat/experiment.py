@@ -90,7 +90,8 @@ ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
 # paper's, from envs.tasks. Navigation took the force action as well: the same final S% as MPE2's
 # action on 3 seeds, reached sooner, and its chosen checkpoints 90.7 % against 85.7 %; and a success
 # bonus of 10 (envs.navigation): its teams came within 0.2 of success in 99.7 % of episodes but
-# within the rule's 0.1 in 85.7 %, and with the bonus seeds 0-2 reached 95 / 99 / .. %. Pursuit
+# within the rule's 0.1 in 85.7 %; with the bonus seeds 0-2 reached 95 / 99 / 98 % (with the averaged
+# actor, HGATPolicy's default, too: 100 / 100 / 99). Pursuit
 # adds potential-based shaping (envs.pursuit): under the paper's reward alone, touching obstacles
 # costs the chase heuristic more than touching prey earns it, and the learners stood still (2-5 %
 # through 800k agent-steps). With shaping alone they caught one prey and kept touching it (S% 32

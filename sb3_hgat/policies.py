@@ -17,6 +17,10 @@ returns per-agent Q values ``(B, N, 1)``:
 The twin Q heads share one embedding of the observations, computed once per call, and run as
 one batched computation (stacked weights).
 
+Deterministic actions come from a Polyak-averaged copy of the actor (``actor_averaging``), which
+swings less between evaluations than the trained one; exploration and the updates use the trained
+actor.
+
 With ``communication_hops=K > 0`` the actor is the paper's communicating one (its section 5, after
 Agarwal et al.): the HGAT embeddings h_i of a team's agents exchange K rounds of messages before
 the action heads read each agent's own h_i (:class:`TeamCommunication`). The actor then reads
