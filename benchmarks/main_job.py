@@ -81,7 +81,7 @@ def summarise(runs: Path, task: str | None, hyperparams: str | None) -> dict:
     }
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--task", help="task (default: sb3-hgat train's, navigation)")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
@@ -92,11 +92,14 @@ def main() -> None:
         "--save-replay-buffer", action="store_true", help="checkpoints keep the buffer, for resuming a killed seed"
     )
     parser.add_argument("--aggregate-only", action="store_true", help="only rebuild the summary")
-    args = parser.parse_args()
-    if args.name is None:
-        from sb3_hgat.experiment import task_defaults
+    args = parser.parse_args(argv)
+    from sb3_hgat.experiment import ConfigError, load_hyperparams
 
-        config = task_defaults(args.task or "navigation")
+    try:  # the settings every seed will run with: a bad file stops here, before any seed is skipped
+        config = load_hyperparams(args.hyperparams, args.task)
+    except ConfigError as error:
+        raise SystemExit(f"error: {error}") from error
+    if args.name is None:
         args.name = f"main_job_{config['task']}{config['n_agents']}"
     runs = Path("runs") / args.name
     if not args.aggregate_only:

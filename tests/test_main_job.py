@@ -43,3 +43,27 @@ def test_a_killed_seed_resumes_with_its_buffer_and_keeps_its_wall_clock(tmp_path
     kept = json.loads((out / "wall_clock.json").read_text())["command_seconds"]  # rounded to 0.1 s
     assert 0 < kept <= round(time.time() - began, 1)  # rounding keeps the order of kept < elapsed
     assert summary["seeds"] == [0] and summary["runs"][0]["command_minutes"] == round(kept / 60, 2)
+
+
+def test_the_runs_are_named_after_the_settings_files_task_and_a_missing_file_stops_every_seed(tmp_path, monkeypatch):
+    import benchmarks.main_job as main_job
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(main_job, "RESULTS", tmp_path / "results")
+    started = []
+
+    def fake_seed(task, seed, folder, hyperparams, save_replay_buffer):
+        started.append(str(folder))
+        folder.mkdir(parents=True)
+        (folder / "wall_clock.json").write_text("{}")
+
+    monkeypatch.setattr(main_job, "run_seed", fake_seed)
+    monkeypatch.setattr(main_job, "summarise", lambda runs, task, hyperparams: {"runs": str(runs)})
+    (tmp_path / "pursuit3.yaml").write_text(yaml.safe_dump({"task": "pursuit", "n_agents": 3}))
+    main_job.main(["--hyperparams", "pursuit3.yaml", "--seeds", "0"])
+    assert started == ["runs/main_job_pursuit3/seed0"]
+    assert (tmp_path / "results" / "main_job_pursuit3.json").is_file()
+    with pytest.raises(SystemExit, match="hyper-parameter file missing.yaml does not exist"):
+        main_job.main(["--hyperparams", "missing.yaml", "--seeds", "0"])
+    assert started == ["runs/main_job_pursuit3/seed0"]  # nothing ran, nothing was summarised
+    assert sorted(p.name for p in (tmp_path / "results").iterdir()) == ["main_job_pursuit3.json"]
