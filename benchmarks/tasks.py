@@ -117,8 +117,8 @@ def main() -> None:
         "20000+, apart from the test games), as SB3's `EvalCallback(best_model_save_path=...)` would: the",
         "policies swing between evaluations, so the final model alone is a draw. MEL and return: final model.",
         "Target met?: final / chosen. Deterministic actions come from the averaged actor (HGATPolicy's",
-        "`actor_averaging`, 0.001 by default) in the runs made since it exists (navigation, pursuit); line",
-        "and polygon ran before it, so theirs are the trained actor's.",
+        "`actor_averaging`, 0.001 by default) in the runs made since it exists: every row but line,",
+        "polygon and navigation N = 7 at 0.45M, which ran before it and act through the trained actor.",
         "",
         "| task | N | S% per seed (final model) | S% mean ± std | S% of the chosen checkpoint, per seed: mean ± std "
         "| MEL | return | ceiling S% | paper S% | target met? | budget (agent-steps) | minutes per run |",
