@@ -141,6 +141,7 @@ def main() -> None:
         "actions, the paper's 25-step episodes); S% under the task's rule, then the S% had the rule's",
         "radius been 0.1 or 0.2 (the share of episodes whose team came that close at some step).",
         "`python -m benchmarks.ablations` rebuilds it from the runs of `python -m benchmarks.main_job`.",
+        "Each return is under the reward its runs trained on (a success bonus counts where there is one).",
         "",
         "| task | change | settings | seeds | S% per seed | S% | S% within 0.1 | S% within 0.2 | return "
         "| agent-steps | minutes per run |",
