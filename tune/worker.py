@@ -67,7 +67,7 @@ def run_worker(
             trial.set_user_attr("fail_reason", CAP_REACHED)
             study.tell(trial, state=TrialState.FAIL)
             break
-        mark_worker(trial)
+        mark_worker(trial)  # another worker's ask() may have popped the trial enqueued above: name the one that runs it
         try:
             with heartbeat(study, trial):
                 value = objective(trial)
