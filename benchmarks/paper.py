@@ -15,9 +15,11 @@ mean ± std over seeds, the paper's figure beside each, the ceiling as a row) an
 ``paper_table<T>.png`` (S% and return against agent-steps, a panel per task).
 
 Budgets: ``smoke`` checks the plumbing in minutes (its numbers mean nothing); ``laptop`` is each
-task's own budget (``sb3-hgat train``'s, 0.45-2M agent-steps, 10-60 minutes a run on a 2-core CPU:
-a table is several sessions of background compute); ``paper`` is MAAC's 50 000 episodes of 25
-steps with batches of 1024 agent rows (for a GPU or a cluster).
+task's own budget (``sb3-hgat train``'s, 0.45-2M agent-steps at the paper's team size, 10-60 minutes
+a run on a 2-core CPU: a table is several sessions of background compute); ``paper`` is MAAC's
+50 000 episodes of 25 steps with batches of 1024 agent rows (for a GPU or a cluster). Both give
+every team size the same number of episodes, so agent-steps grow with N (navigation 7 at laptop:
+0.45M x 7 / 3 = 1.05M); the gradient steps stay the same too, one per step of the team VecEnv.
 """
 
 from __future__ import annotations
@@ -60,14 +62,15 @@ PAPER_TABLE2 = {
 PAPER_TABLE3 = {"scratch": (87.62, 21.82), "stage-5": (91.33, 7.11), "stage-10": (90.51, 18.49)}
 
 
-def budget_overrides(budget: str, algo: str, n_agents: int, task_budget: int) -> dict[str, Any]:
-    """What a budget changes in a run's settings."""
+def budget_overrides(budget: str, algo: str, n_agents: int, task_budget: int, task_agents: int) -> dict[str, Any]:
+    """What a budget changes in a run's settings; ``task_budget`` is the task's own, for its
+    ``task_agents`` (the paper's team size), and scales to ``n_agents`` at the same episodes."""
     if budget == "smoke":
         off_policy = {"learning_starts": 100, "batch_size": 64, "buffer_size": 10_000}
         algorithm = {"n_steps": 32, "batch_size": 64} if algo == "ppo" else off_policy
         return {"timesteps": 600, "n_envs": 2, "eval_episodes": 4, "eval_freq": 300, "algorithm": algorithm}
     if budget == "laptop":
-        return {"timesteps": task_budget}
+        return {"timesteps": task_budget * n_agents // task_agents}
     if budget == "paper":
         return {"timesteps": 50_000 * 25 * n_agents, "eval_freq": 250_000, "algorithm": {"batch_size": 1024}}
     raise ValueError(f"budget must be smoke, laptop or paper, got {budget!r}")
@@ -77,8 +80,9 @@ def cell_config(algo: str, task: str, n_agents: int, seed: int, budget: str) -> 
     from sb3_hgat.experiment import deep_update, task_defaults
 
     config = task_defaults(task, algo)
+    overrides = budget_overrides(budget, algo, n_agents, config["timesteps"], config["n_agents"])
     config.update(n_agents=n_agents, seed=seed)
-    return deep_update(config, budget_overrides(budget, algo, n_agents, config["timesteps"]))
+    return deep_update(config, overrides)
 
 
 def run_name(algo: str, task: str, n_agents: int, seed: int) -> str:

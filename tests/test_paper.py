@@ -111,6 +111,19 @@ def test_a_curriculum_killed_in_its_second_stage_keeps_the_first(tmp_path, monke
     assert "scratch" not in report["curriculum"]  # Table 3's from-scratch run is a cell of its own
 
 
+def test_laptop_and_paper_budgets_give_every_team_size_the_same_episodes():
+    from benchmarks.paper import cell_config
+    from sb3_hgat.experiment import task_defaults
+
+    def timesteps(task, n_agents, budget="laptop"):
+        return cell_config("hgatsac", task, n_agents, 0, budget)["timesteps"]
+
+    assert timesteps("navigation", 3) == task_defaults("navigation")["timesteps"] == 450_000  # the recipe's
+    assert [timesteps("navigation", n) for n in (7, 11, 15)] == [1_050_000, 1_650_000, 2_250_000]
+    assert timesteps("line", 10) == 2 * timesteps("line", 5) == 4_000_000
+    assert timesteps("navigation", 7, "paper") == 50_000 * 25 * 7
+
+
 def test_main_job_runs_become_laptop_cells_only_when_their_settings_are_the_cells(tmp_path):
     import yaml
 
