@@ -103,6 +103,8 @@ def main() -> None:
 
     names = args.names or sorted(p.stem for p in RESULTS.glob("main_job_*.json"))
     summaries = [json.loads((RESULTS / f"{name}.json").read_text()) for name in names]
+    by_budget = sorted(zip(names, summaries), key=lambda p: (p[1]["task"], p[1]["n_agents"], p[1]["timesteps"]))
+    names, summaries = [name for name, _ in by_budget], [summary for _, summary in by_budget]
     lines = [
         "# Every task, learned by `sb3-hgat train --task T` (its defaults), against its ceiling",
         "",
@@ -119,6 +121,9 @@ def main() -> None:
         "Target met?: final / chosen. Deterministic actions come from the averaged actor (HGATPolicy's",
         "`actor_averaging`, 0.001 by default) in the runs made since it exists: every row but line,",
         "polygon and navigation N = 7 at 0.45M, which ran before it and act through the trained actor.",
+        "Navigation N = 7 at 3M: seeds 0 and 1 went on from the 1.5M runs' last checkpoints, replay",
+        "buffers included (`sb3-hgat train --resume` with the budget raised to 3M; no schedule depends",
+        "on the budget), seed 2 ran 3M in one go; the minutes are both parts together.",
         "",
         "| task | N | S% per seed (final model) | S% mean ± std | S% of the chosen checkpoint, per seed: mean ± std "
         "| MEL | return | ceiling S% | paper S% | target met? | budget (agent-steps) | minutes per run |",
