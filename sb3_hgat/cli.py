@@ -44,13 +44,34 @@ def report(result: Any) -> str:
 SETTINGS = ("task", "algo", "n_agents", "n_envs", "timesteps", "seed", "eval_episodes", "eval_freq", "hyperparams")
 
 
+def extended_budget(config: dict, timesteps: int) -> int:
+    """A resumed run's new total budget: refused where the learning rate is a schedule over the
+    old one (SB3 times it by the total, so the rate would jump at the resume)."""
+    if timesteps != config["timesteps"] and isinstance(config["algorithm"].get("learning_rate"), str):
+        raise ConfigError(
+            f"the run's learning rate {config['algorithm']['learning_rate']!r} is a schedule over its "
+            f"{config['timesteps']} agent-steps: a new budget would re-time it; train a new run instead"
+        )
+    return timesteps
+
+
 def cmd_train(args: argparse.Namespace) -> None:
     if args.resume:
-        given = [f"--{key.replace('_', '-')}" for key in (*SETTINGS, "out") if getattr(args, key) is not None]
+        kept = [key for key in (*SETTINGS, "out") if key != "timesteps"]
+        given = [f"--{key.replace('_', '-')}" for key in kept if getattr(args, key) is not None]
         if given:
-            raise ConfigError(f"--resume takes every setting from the run's hyperparams.yaml; drop {' '.join(given)}")
+            raise ConfigError(
+                f"--resume takes every setting but --timesteps from the run's hyperparams.yaml; drop {' '.join(given)}"
+            )
         out = Path(args.resume)
         config = load_hyperparams(str(out / "hyperparams.yaml"))
+        if args.timesteps is not None:
+            config["timesteps"] = extended_budget(config, args.timesteps)
+        elif (out / "evaluation.json").is_file():
+            raise ConfigError(
+                f"the run under {out} has finished its {config['timesteps']} agent-steps; "
+                "give --timesteps with a larger total to train it further"
+            )
     else:
         config = load_hyperparams(args.hyperparams, args.task, args.algo)
         for key in SETTINGS[2:-1]:
@@ -177,7 +198,12 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument(
         "--save-replay-buffer", action="store_true", help="checkpoints keep the replay buffer (for --resume)"
     )
-    train.add_argument("--resume", metavar="DIR", help="go on with the killed run in DIR, to its total budget")
+    train.add_argument(
+        "--resume",
+        metavar="DIR",
+        help="go on with the killed run in DIR to its total budget, or with --timesteps to a new total "
+        "(a finished run too, from its final model and replay buffer)",
+    )
     train.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
     train.add_argument("--verbose", action="store_const", const=1, default=0, help="print SB3's training table too")
     train.set_defaults(func=cmd_train)

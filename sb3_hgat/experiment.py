@@ -329,10 +329,14 @@ def checkpoints(out: Path) -> list[tuple[int, Path]]:
 
 
 def resume_model(out: Path, env: Any) -> Any:
-    """The run under ``out`` as its last checkpoint left it: model, step count and replay buffer."""
-    steps, path = checkpoints(out)[-1]
+    """The run under ``out`` as it stopped: model, step count and replay buffer, from its final
+    model if it finished (``evaluation.json``), else from its last checkpoint."""
+    if (out / "evaluation.json").is_file() and (out / "model.zip").is_file():
+        path, buffer = out / "model.zip", out / "replay_buffer.pkl"
+    else:
+        steps, path = checkpoints(out)[-1]
+        buffer = out / "checkpoints" / f"model_replay_buffer_{steps}_steps.pkl"
     model = load_model(str(path), env=env)
-    buffer = out / "checkpoints" / f"model_replay_buffer_{steps}_steps.pkl"
     if buffer.is_file():
         model.load_replay_buffer(buffer)
         replay = model.replay_buffer
@@ -341,7 +345,10 @@ def resume_model(out: Path, env: Any) -> Any:
             # lacks that step's: the count goes back to the last stored step, which is taken again
             model.num_timesteps = replay.pos * replay.n_envs
     elif hasattr(model, "replay_buffer"):
-        print(f"resuming at {steps} agent-steps with an empty replay buffer (none was saved: --save-replay-buffer)")
+        print(
+            f"resuming at {model.num_timesteps} agent-steps with an empty replay buffer "
+            "(none was saved: --save-replay-buffer)"
+        )
     return model
 
 
@@ -393,8 +400,8 @@ def train_once(
     verbose: int = 0,
     resume: bool = False,
 ):
-    """Train (a new model, go on with ``model``, or ``resume`` the run under ``out`` from its last
-    checkpoint up to the same total budget), evaluate, and write every artefact under ``out``.
+    """Train (a new model, go on with ``model``, or ``resume`` the run under ``out`` from where it
+    stopped up to ``config``'s total budget), evaluate, and write every artefact under ``out``.
 
     The terminal gets the progress bar and one line per evaluation; SB3's table of training
     statistics goes to TensorBoard, and also to the terminal with ``verbose=1``."""
@@ -405,6 +412,11 @@ def train_once(
     log = out / "evaluations.jsonl"
     if resume:
         model = resume_model(out, env)
+        if model.num_timesteps > config["timesteps"]:
+            raise ConfigError(
+                f"the run under {out} is at {model.num_timesteps} agent-steps, past a total budget of "
+                f"{config['timesteps']}: give a larger one"
+            )
         logged = log.read_text().splitlines() if log.is_file() else []  # none if killed at the first evaluation
         kept = [line for line in logged if json.loads(line)["timesteps"] <= model.num_timesteps]
         log.write_text("".join(line + "\n" for line in kept))

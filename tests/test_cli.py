@@ -254,8 +254,41 @@ def test_a_killed_run_resumes_from_its_last_checkpoint_with_its_replay_buffer(tm
     buffer = load_from_pkl(out / "replay_buffer.pkl")
     assert buffer.pos * buffer.n_envs == 1200 and not buffer.full
     assert main(["train", "--resume", str(out), "--seed", "3"]) == 2
-    assert "--resume takes every setting from the run's hyperparams.yaml; drop --seed" in capsys.readouterr().err
+    assert "--resume takes every setting but --timesteps from the run's hyperparams.yaml; drop --seed" in (
+        capsys.readouterr().err
+    )
     assert main(["train", "--resume", str(tmp_path / "nothing")]) == 2
+
+
+def test_a_finished_run_goes_on_to_a_larger_budget_with_its_replay_buffer(tmp_path, tiny_yaml, capsys):
+    out = tmp_path / "run"
+    argv = ["train", "--timesteps", "600", "--eval-freq", "400", "--hyperparams", tiny_yaml, "--out", str(out)]
+    assert main([*argv, "--save-replay-buffer", "--no-progress-bar"]) == 0
+    capsys.readouterr()
+    assert main(["train", "--resume", str(out)]) == 2  # finished: nothing to go on with
+    assert "has finished its 600 agent-steps; give --timesteps with a larger total" in capsys.readouterr().err
+    assert main(["train", "--resume", str(out), "--timesteps", "300"]) == 2
+    assert "is at 600 agent-steps, past a total budget of 300" in capsys.readouterr().err
+    assert json.loads((out / "evaluation.json").read_text())["timesteps"] == 600  # refused runs lose nothing
+    assert main(["train", "--resume", str(out), "--timesteps", "1200", "--no-progress-bar"]) == 0
+    assert "empty replay buffer" not in capsys.readouterr().out
+    extended = json.loads((out / "evaluation.json").read_text())
+    assert extended["timesteps"] == HGATSAC.load(out / "model.zip").num_timesteps == 1200
+    assert [h["timesteps"] for h in extended["history"]] == [402, 804]  # the schedule of an unbroken 1200 run
+    assert yaml.safe_load((out / "hyperparams.yaml").read_text())["timesteps"] == 1200
+    from stable_baselines3.common.save_util import load_from_pkl
+
+    buffer = load_from_pkl(out / "replay_buffer.pkl")
+    assert buffer.pos * buffer.n_envs == 1200  # the first 600 agent-steps' transitions kept
+
+
+def test_a_run_on_a_learning_rate_schedule_refuses_a_new_budget(tmp_path, capsys):
+    settings = {**TINY, "algorithm": {**TINY["algorithm"], "learning_rate": "lin_1e-3"}}
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "hyperparams.yaml").write_text(yaml.safe_dump({**settings, "timesteps": 600}))
+    assert main(["train", "--resume", str(out), "--timesteps", "1200"]) == 2
+    assert "learning rate 'lin_1e-3' is a schedule over its 600 agent-steps" in capsys.readouterr().err
 
 
 def test_a_learning_rate_of_lin_decays_to_zero_over_the_run_and_bad_text_is_one_clear_line(tmp_path, capsys):
