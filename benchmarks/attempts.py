@@ -1,7 +1,8 @@
 """The wall-clock of a run that may have been killed and resumed (a session's end): what it kept.
 
 Each attempt at a run logs its start in ``attempts.jsonl`` under the run's folder; a killed attempt
-counts up to its last checkpoint (what came after was lost and done again), the last one up to now.
+counts up to its last checkpoint (what came after was lost and done again), the last one up to its
+``evaluation.json`` (the run's last write), or up to now while it has none.
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ def record_attempt(out: Path) -> None:
 def kept_seconds(out: Path) -> float:
     starts = [json.loads(line)["start"] for line in (out / "attempts.jsonl").read_text().splitlines()]
     saved = sorted(p.stat().st_mtime for p in out.rglob("model_*_steps.zip"))
-    seconds = time.time() - starts[-1]
+    finished = out / "evaluation.json"
+    seconds = (finished.stat().st_mtime if finished.is_file() else time.time()) - starts[-1]
     for start, next_start in zip(starts, starts[1:]):
         seconds += max([t - start for t in saved if start < t < next_start], default=0.0)
     return seconds

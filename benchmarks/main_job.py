@@ -40,14 +40,17 @@ def run_seed(task: str | None, seed: int, out: Path, hyperparams: str | None, ke
     checkpoint (``sb3-hgat train --resume``), with its replay buffer if ``keep_buffer``."""
     from sb3_hgat.experiment import has_checkpoints
 
-    if has_checkpoints(out):
+    if (out / "evaluation.json").is_file():  # finished, killed before its wall-clock was written
+        command = None
+    elif has_checkpoints(out):
         command = [sys.executable, "-m", "sb3_hgat", "train", "--resume", str(out)]
     else:
         command = [sys.executable, "-m", "sb3_hgat", *train_command(task, seed, hyperparams)[1:], "--out", str(out)]
         command += ["--save-replay-buffer"] if keep_buffer else []
-    record_attempt(out)
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    subprocess.run([*command, "--no-progress-bar"], check=True, stdout=subprocess.DEVNULL, env=env)
+    if command is not None:
+        record_attempt(out)
+        env = {**os.environ, "OMP_NUM_THREADS": "1"}
+        subprocess.run([*command, "--no-progress-bar"], check=True, stdout=subprocess.DEVNULL, env=env)
     (out / "wall_clock.json").write_text(json.dumps({"command_seconds": round(kept_seconds(out), 1)}))
 
 

@@ -1,6 +1,7 @@
 """benchmarks.main_job: a seed killed mid-way goes on from its checkpoint to the same budget."""
 
 import json
+import os
 import time
 
 import pytest
@@ -43,6 +44,21 @@ def test_a_killed_seed_resumes_with_its_buffer_and_keeps_its_wall_clock(tmp_path
     kept = json.loads((out / "wall_clock.json").read_text())["command_seconds"]  # rounded to 0.1 s
     assert 0 < kept <= round(time.time() - began, 1)  # rounding keeps the order of kept < elapsed
     assert summary["seeds"] == [0] and summary["runs"][0]["command_minutes"] == round(kept / 60, 2)
+
+
+def test_a_seed_killed_after_its_evaluation_only_gets_its_wall_clock(tmp_path, monkeypatch):
+    import benchmarks.main_job as main_job
+
+    out = tmp_path / "seed0"
+    out.mkdir()
+    began = time.time() - 60
+    (out / "attempts.jsonl").write_text(json.dumps({"start": began}) + "\n")
+    (out / "evaluation.json").write_text("{}")
+    os.utime(out / "evaluation.json", (began + 30, began + 30))  # finished 30 s in, then killed
+    monkeypatch.setattr(main_job.subprocess, "run", None)  # nothing may run again
+    run_seed(None, 0, out, None, keep_buffer=True)
+    assert json.loads((out / "wall_clock.json").read_text())["command_seconds"] == 30.0
+    assert len((out / "attempts.jsonl").read_text().splitlines()) == 1
 
 
 def test_the_runs_are_named_after_the_settings_files_task_and_a_missing_file_stops_every_seed(tmp_path, monkeypatch):
