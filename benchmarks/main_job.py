@@ -38,9 +38,9 @@ def train_command(task: str | None, seed: int, hyperparams: str | None) -> list[
 def run_seed(task: str | None, seed: int, out: Path, hyperparams: str | None, keep_buffer: bool) -> None:
     """One seed's whole command; a seed killed mid-way (a session's end) goes on from its last
     checkpoint (``sb3-hgat train --resume``), with its replay buffer if ``keep_buffer``."""
-    from sb3_hgat.experiment import has_checkpoints
+    from sb3_hgat.experiment import has_checkpoints, has_finished
 
-    if (out / "evaluation.json").is_file():  # finished, killed before its wall-clock was written
+    if has_finished(out):  # killed after its evaluation, before its wall-clock was written
         command = None
     elif has_checkpoints(out):
         command = [sys.executable, "-m", "sb3_hgat", "train", "--resume", str(out)]

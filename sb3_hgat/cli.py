@@ -21,6 +21,7 @@ from sb3_hgat.experiment import (
     TASK_DEFAULTS,
     ConfigError,
     curriculum,
+    has_finished,
     load_for_task,
     load_hyperparams,
     make_envs,
@@ -67,7 +68,7 @@ def cmd_train(args: argparse.Namespace) -> None:
         config = load_hyperparams(str(out / "hyperparams.yaml"))
         if args.timesteps is not None:
             config["timesteps"] = extended_budget(config, args.timesteps)
-        elif (out / "evaluation.json").is_file():
+        elif has_finished(out):
             raise ConfigError(
                 f"the run under {out} has finished its {config['timesteps']} agent-steps; "
                 "give --timesteps with a larger total to train it further"

@@ -315,6 +315,11 @@ class Checkpoints(CheckpointCallback):
         return keep
 
 
+def has_finished(out: Path) -> bool:
+    """Whether the run under ``out`` finished: ``evaluation.json`` is its last write."""
+    return (out / "evaluation.json").is_file()
+
+
 def has_checkpoints(out: Path) -> bool:
     """Whether the run under ``out`` saved a checkpoint (a killed run can go on from it)."""
     return any((out / "checkpoints").glob("model_*_steps.zip"))
@@ -331,7 +336,7 @@ def checkpoints(out: Path) -> list[tuple[int, Path]]:
 def resume_model(out: Path, env: Any) -> Any:
     """The run under ``out`` as it stopped: model, step count and replay buffer, from its final
     model if it finished (``evaluation.json``), else from its last checkpoint."""
-    if (out / "evaluation.json").is_file() and (out / "model.zip").is_file():
+    if has_finished(out) and (out / "model.zip").is_file():
         path, buffer = out / "model.zip", out / "replay_buffer.pkl"
     else:
         steps, path = checkpoints(out)[-1]
