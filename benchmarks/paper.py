@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -85,6 +86,15 @@ def cell_config(algo: str, task: str, n_agents: int, seed: int, budget: str) -> 
     return deep_update(config, overrides)
 
 
+CURRICULUM_FIRST = 5  # Table 3's first stage: line at 5 agents, on half the budget
+
+
+def curriculum_stage_config(seed: int, budget: str) -> dict[str, Any]:
+    """The settings of Table 3's first curriculum stage: the N = 10 cell's, at 5 agents on half its budget."""
+    config = cell_config("hgatsac", "line", 10, seed, budget)
+    return dict(config, n_agents=CURRICULUM_FIRST, timesteps=config["timesteps"] // 2)
+
+
 def run_name(algo: str, task: str, n_agents: int, seed: int) -> str:
     return f"{algo}-{task}{n_agents}-seed{seed}"
 
@@ -109,15 +119,20 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
     record_attempt(out)
     config = cell_config(algo, task, n_agents, seed, budget)
     config["save_replay_buffer"] = True  # what a resumed cell needs to go on unchanged
+    adopted_minutes = 0.0
     if kind == "curriculum":  # Table 3: 5 then 10 agents, half the budget each
-        stages = [5, n_agents]
+        stages = [CURRICULUM_FIRST, n_agents]
         report = curriculum(
             config, stages, config["timesteps"] // 2, out, None, progress_bar=False, compare=False, resume=True
         )
         result: dict[str, Any] = {"curriculum": report}
+        adopted = [json.loads(p.read_text()) for p in sorted(out.glob("stage-*/adopted.json"))]
+        if adopted:
+            result["adopted_stages"] = adopted
+            adopted_minutes = sum(a["minutes"] for a in adopted)
     else:
         _, _, result = train_once(config, out, progress_bar=False, resume=has_checkpoints(out))
-    minutes = kept_seconds(out) / 60
+    minutes = kept_seconds(out) / 60 + adopted_minutes
     result.update(algo=algo, task=task, n_agents=n_agents, seed=seed, budget=budget, minutes=minutes)
     path = results / "paper_runs" / budget / f"{name}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -165,6 +180,35 @@ def adopt_main_jobs(results: Path, runs: Path = Path("runs")) -> list[str]:
     return adopted
 
 
+def adopt_curriculum_stages(runs: Path = Path("runs")) -> list[str]:
+    """Give Table 3's laptop curricula their first stage from ``benchmarks.main_job``'s line 5 runs
+    where those are the same run (the same settings and seed: the line recipe is that stage), so
+    the grid spends its minutes on stage 10. The run's final model, settings, evaluation and
+    wall-clock are copied in, with ``adopted.json`` saying from where; a stage the grid has begun
+    or finished itself is left alone."""
+    from sb3_hgat.experiment import has_checkpoints, has_finished
+
+    adopted = []
+    for finished in sorted(runs.glob("main_job_*/seed*/wall_clock.json")):
+        folder = finished.parent
+        seed = int(folder.name.removeprefix("seed"))
+        settings = {"algo": "hgatsac", **yaml.safe_load((folder / "hyperparams.yaml").read_text())}
+        stage_settings = yaml.safe_load(yaml.safe_dump(curriculum_stage_config(seed, "laptop")))
+        if learned_part(settings) != learned_part(stage_settings):
+            continue
+        name = job_name(("hgatsac", "line", 10, seed, "laptop", "curriculum"))
+        stage = runs / "paper" / "laptop" / name / f"stage-{CURRICULUM_FIRST}"
+        if has_finished(stage) or has_checkpoints(stage):
+            continue
+        stage.mkdir(parents=True, exist_ok=True)
+        minutes = json.loads(finished.read_text())["command_seconds"] / 60
+        (stage / "adopted.json").write_text(json.dumps({"adopted_from": str(folder), "minutes": minutes}))
+        for file in ("model.zip", "hyperparams.yaml", "wall_clock.json", "evaluation.json"):  # finished last
+            shutil.copy2(folder / file, stage / file)
+        adopted.append(f"{name}/{stage.name}")
+    return adopted
+
+
 def grid(table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None) -> list[tuple]:
     if table == 3:  # the curriculum and the from-scratch run on its total budget, two separate cells
         return [("hgatsac", "line", 10, seed, budget, kind) for seed in seeds for kind in ("curriculum", "train")]
@@ -199,6 +243,12 @@ def table_markdown(
             lines.append(f"| {label} | {s} | {mel} | {len(rows)} | {paper[0]:.1f} | {paper[1]:.2f} |")
         budgets = sorted({sum(r["timesteps"] for r in d["stages"]) for d in done} | {r["timesteps"] for r in scratch})
         lines += ["", f"Agent-steps per run (curriculum: both stages together): {', '.join(map(str, budgets))}."]
+        reused = [str(c["seed"]) for c in curricula if c.get("adopted_stages")]
+        if reused:
+            lines.append(
+                f"Stage N = 5 of seeds {', '.join(reused)} is `benchmarks.main_job`'s line 5 run of the seed (the same"
+                " settings, copied in by `--adopt-main-jobs`); its minutes are counted in the wall-clock."
+            )
         minutes = [c["minutes"] for c in curricula + scratch]
     else:
         cells = [cell for cell in TABLE_CELLS[table] if tasks is None or cell[0] in tasks]
@@ -286,11 +336,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--results", type=Path, default=RESULTS, help="where the run JSONs and tables go")
     parser.add_argument("--runs", type=Path, default=Path("runs"), help="where the runs' folders go")
     parser.add_argument(
-        "--adopt-main-jobs", action="store_true", help="file benchmarks.main_job's runs as HGATSAC's laptop cells first"
+        "--adopt-main-jobs",
+        action="store_true",
+        help="file benchmarks.main_job's runs as HGATSAC's laptop cells (and Table 3's first stages) first",
     )
     args = parser.parse_args(argv)
     if args.adopt_main_jobs:
-        print(f"adopted {', '.join(adopt_main_jobs(args.results, args.runs)) or 'nothing'}")
+        adopted = adopt_main_jobs(args.results, args.runs) + adopt_curriculum_stages(args.runs)
+        print(f"adopted {', '.join(adopted) or 'nothing'}")
     if not args.aggregate_only:
         done = finished_runs(args.budget, args.results)
         jobs = grid(args.table, args.methods, args.seeds, args.budget, args.tasks)

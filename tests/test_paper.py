@@ -149,3 +149,36 @@ def test_main_job_runs_become_laptop_cells_only_when_their_settings_are_the_cell
     assert adopt_main_jobs(tmp_path / "results", tmp_path / "runs") == ["hgatsac-navigation3-seed0"]
     assert json.loads((cells / "hgatsac-navigation3-seed0.json").read_text())["minutes"] == 1.0
     assert not stale.exists() and not moved.exists()
+
+
+def test_line5_main_job_runs_become_table3_first_stages_only_when_their_settings_are_the_stages(tmp_path):
+    import yaml
+
+    from benchmarks.paper import adopt_curriculum_stages, curriculum_stage_config
+
+    def finished_run(folder, settings):
+        folder.mkdir(parents=True)
+        (folder / "hyperparams.yaml").write_text(yaml.safe_dump(settings))
+        (folder / "model.zip").write_bytes(b"weights")
+        (folder / "evaluation.json").write_text(json.dumps({"task": "line", "n_agents": 5, "success_rate": 1.0}))
+        (folder / "wall_clock.json").write_text(json.dumps({"command_seconds": 120.0}))
+
+    runs = tmp_path / "runs"
+    assert curriculum_stage_config(0, "laptop")["n_agents"] == 5
+    recipe = {**curriculum_stage_config(0, "laptop"), "save_replay_buffer": True}  # how it is kept: not compared
+    finished_run(runs / "main_job_line5" / "seed0", recipe)
+    finished_run(runs / "main_job_line5" / "seed1", {**curriculum_stage_config(1, "laptop"), "timesteps": 1_000})
+    finished_run(runs / "main_job_line5" / "seed2", curriculum_stage_config(2, "laptop"))
+    begun = runs / "paper" / "laptop" / "hgatsac-line10-seed2-curriculum" / "stage-5" / "checkpoints"
+    begun.mkdir(parents=True)
+    (begun / "model_1000_steps.zip").write_bytes(b"its own")
+
+    assert adopt_curriculum_stages(runs) == ["hgatsac-line10-seed0-curriculum/stage-5"]
+    stage = runs / "paper" / "laptop" / "hgatsac-line10-seed0-curriculum" / "stage-5"
+    assert (stage / "model.zip").read_bytes() == b"weights" and (stage / "evaluation.json").is_file()
+    assert json.loads((stage / "adopted.json").read_text()) == {
+        "adopted_from": str(runs / "main_job_line5" / "seed0"),
+        "minutes": 2.0,
+    }
+    assert not (begun.parent / "evaluation.json").exists()
+    assert adopt_curriculum_stages(runs) == []  # once only
