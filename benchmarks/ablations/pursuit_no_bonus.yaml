@@ -4,6 +4,7 @@
 # caught prey an episode, both prey caught in 26 % of 100 episodes, seed 1): success ends the
 # episode and that income with it
 task: pursuit
+timesteps: 1200000  # pursuit's default then
 env_kwargs:
   success_bonus: 0.0
 algorithm:
