@@ -123,7 +123,9 @@ def main() -> None:
         "polygon and navigation N = 7 at 0.45M, which ran before it and act through the trained actor.",
         "Navigation N = 7 at 3M: seeds 0 and 1 went on from the 1.5M runs' last checkpoints, replay",
         "buffers included (`sb3-hgat train --resume` with the budget raised to 3M; no schedule depends",
-        "on the budget), seed 2 ran 3M in one go; the minutes are both parts together.",
+        "on the budget), seed 2 ran 3M in one go; the minutes are both parts together. Pursuit N = 4 at",
+        "2M (the recipe now): every seed went on the same way from its 1.2M run, which ran when 1.2M",
+        "was pursuit's default (its command, `--task pursuit`, now runs 2M).",
         "",
         "| task | N | S% per seed (final model) | S% mean ± std | S% of the chosen checkpoint, per seed: mean ± std "
         "| MEL | return | ceiling S% | paper S% | target met? | budget (agent-steps) | minutes per run |",
