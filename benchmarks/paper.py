@@ -289,20 +289,41 @@ def table_markdown(
     return "\n".join(lines)
 
 
+def stitched_history(stages: list[dict]) -> list[dict]:
+    """A curriculum's evaluations over its stages, each stage's agent-steps counted after the ones before."""
+    history, offset = [], 0
+    for stage in stages:
+        history += [dict(h, timesteps=h["timesteps"] + offset) for h in stage.get("history", [])]
+        offset += stage["timesteps"]
+    return history
+
+
 def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None, results: Path) -> None:
+    """S% and return against agent-steps, means over the seeds that finished: a panel per task and
+    a curve per method; Table 3's one panel has the curriculum (both stages) and from-scratch."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    if table == 3:
-        return
     runs = finished_runs(budget, results)
-    cells = [cell for cell in TABLE_CELLS[table] if tasks is None or cell[0] in tasks]
-    fig, axes = plt.subplots(2, len(cells), figsize=(3.4 * len(cells), 5.5), squeeze=False)
-    for column, (task, n) in enumerate(cells):
-        for algo in methods:
-            curves = [runs[k]["history"] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
+    panels: dict[str, dict[str, list[list[dict]]]] = {}
+    if table == 3:
+        curricula = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s) + "-curriculum"))]
+        scratch = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s)))]
+        panels["line N = 10"] = {
+            "curriculum 5 -> 10": [stitched_history(c["curriculum"]["stages"]) for c in curricula],
+            "from scratch N = 10": [c["history"] for c in scratch],
+        }
+    else:
+        for task, n in [cell for cell in TABLE_CELLS[table] if tasks is None or cell[0] in tasks]:
+            panels[f"{task} N = {n}"] = {
+                NAMES[algo]: [runs[k]["history"] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
+                for algo in methods
+            }
+    fig, axes = plt.subplots(2, len(panels), figsize=(3.4 * max(len(panels), 1.5), 5.5), squeeze=False)
+    for column, (title, curves_by_label) in enumerate(panels.items()):
+        for label, curves in curves_by_label.items():
             curves = [c for c in curves if c]
             if not curves:
                 continue
@@ -310,8 +331,8 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
             steps = [h["timesteps"] / 1e6 for h in curves[0][:length]]
             for row, key, scale in ((0, "success_rate", 100), (1, "mean_return", 1)):
                 values = np.mean([[scale * h[key] for h in c[:length]] for c in curves], axis=0)
-                axes[row, column].plot(steps, values, label=NAMES[algo])
-        axes[0, column].set_title(f"{task} N = {n}")
+                axes[row, column].plot(steps, values, label=label)
+        axes[0, column].set_title(title)
         axes[1, column].set_xlabel("agent-steps (M)")
     axes[0, 0].set_ylabel("S% (mean over seeds)")
     axes[1, 0].set_ylabel("mean return")

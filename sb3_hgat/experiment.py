@@ -520,7 +520,7 @@ def curriculum(
             )
             if on_stage:
                 on_stage(f"stage N={n}", result)
-        rows.append({"stage": n, **{k: v for k, v in summary.items() if k != "history"}})
+        rows.append({"stage": n, **summary})  # with the stage's evaluations (``history``)
     report: dict[str, Any] = {"stages": rows}
     if compare:
         scratch_config = dict(config, n_agents=stages[-1], timesteps=sum(r["timesteps"] for r in rows))

@@ -31,6 +31,18 @@ def test_table_3_is_the_curriculum_against_scratch(tmp_path):
     table = (tmp_path / "results" / "paper_table3_smoke.md").read_text()
     for row in ("curriculum, stage N = 5", "curriculum, stage N = 10", "from scratch N = 10, same budget"):
         assert row in table
+    assert (tmp_path / "results" / "paper_table3_smoke.png").is_file()
+
+
+def test_a_curriculum_curve_counts_each_stage_after_the_ones_before():
+    from benchmarks.paper import stitched_history
+
+    stages = [
+        {"timesteps": 450, "history": [{"timesteps": 300, "success_rate": 0.1}]},
+        {"timesteps": 460, "history": [{"timesteps": 300, "success_rate": 0.2}, {"timesteps": 460}]},
+    ]
+    assert [h["timesteps"] for h in stitched_history(stages)] == [300, 750, 910]
+    assert stitched_history(stages)[1]["success_rate"] == 0.2
 
 
 def test_the_checkpoint_chosen_on_validation_games_is_the_best_scoring_one_and_is_kept(tmp_path, monkeypatch):
@@ -109,6 +121,7 @@ def test_a_curriculum_killed_in_its_second_stage_keeps_the_first(tmp_path, monke
     # 450 agent-steps in whole VecEnv steps: 45 of 10 agent-steps, then 23 of 20, as an unbroken run
     assert [(s["stage"], s["timesteps"]) for s in report["curriculum"]["stages"]] == [(5, 450), (10, 460)]
     assert "scratch" not in report["curriculum"]  # Table 3's from-scratch run is a cell of its own
+    assert all(stage["history"] for stage in report["curriculum"]["stages"])  # for Table 3's curves
 
 
 def test_laptop_and_paper_budgets_give_every_team_size_the_same_episodes():
