@@ -238,9 +238,13 @@ def table_markdown(
             ("curriculum, stage N = 10", [d["stages"][-1] for d in done], PAPER_TABLE3["stage-10"]),
             ("from scratch N = 10, same budget", scratch, PAPER_TABLE3["scratch"]),
         ):
-            s = mean_std([100 * r["success_rate"] for r in rows])
-            mel = mean_std([r["mel"] for r in rows])
+            s = mean_std([100 * r["success_rate"] for r in rows]) if rows else "not run"
+            mel = mean_std([r["mel"] for r in rows]) if rows else ""
             lines.append(f"| {label} | {s} | {mel} | {len(rows)} | {paper[0]:.1f} | {paper[1]:.2f} |")
+        for n in (CURRICULUM_FIRST, 10):
+            top = ceiling("line", n, episodes=100)
+            s, mel = f"{100 * top['success_rate']:.1f}", f"{top['mel']:.1f}"
+            lines.append(f"| ceiling: scripted team, N = {n} | {s} | {mel} | | | |")
         budgets = sorted({sum(r["timesteps"] for r in d["stages"]) for d in done} | {r["timesteps"] for r in scratch})
         lines += ["", f"Agent-steps per run (curriculum: both stages together): {', '.join(map(str, budgets))}."]
         reused = [str(c["seed"]) for c in curricula if c.get("adopted_stages")]
@@ -308,6 +312,7 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
 
     runs = finished_runs(budget, results)
     panels: dict[str, dict[str, list[list[dict]]]] = {}
+    curricula: list[dict] = []
     if table == 3:
         curricula = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s) + "-curriculum"))]
         scratch = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s)))]
@@ -332,6 +337,9 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
             for row, key, scale in ((0, "success_rate", 100), (1, "mean_return", 1)):
                 values = np.mean([[scale * h[key] for h in c[:length]] for c in curves], axis=0)
                 axes[row, column].plot(steps, values, label=label)
+        if table == 3 and curricula:  # where the team grows
+            for row in (0, 1):
+                axes[row, column].axvline(curricula[0]["curriculum"]["stages"][0]["timesteps"] / 1e6, ls=":", c="grey")
         axes[0, column].set_title(title)
         axes[1, column].set_xlabel("agent-steps (M)")
     axes[0, 0].set_ylabel("S% (mean over seeds)")
