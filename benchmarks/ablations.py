@@ -168,6 +168,7 @@ def main() -> None:
     ]
     for task, change, name, settings, *actor in ROWS:
         runs = evaluate_runs(name, args.episodes, *actor)
+        settings = f"`{settings}`" if settings != "defaults" else "defaults"
         if not runs:
             lines.append(f"| {task} | {change} | {settings} | – | not run | | | | | | |")
             continue
@@ -175,7 +176,7 @@ def main() -> None:
         cells = [
             task,
             change,
-            f"`{settings}`" if settings != "defaults" else "defaults",
+            settings,
             ", ".join(str(run["seed"]) for run in runs),
             " / ".join(f"{100 * run['success_rate']:.0f}" for run in runs),
             f"**{mean_std([run['success_rate'] for run in runs], 100)}**",
