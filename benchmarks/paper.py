@@ -232,26 +232,34 @@ def table_markdown(
         curricula = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s) + "-curriculum"))]
         scratch = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s)))]
         done = [c["curriculum"] for c in curricula]
-        lines += ["| | S% | MEL | seeds | paper S% | paper MEL |", "|---|---|---|---|---|---|"]
+        lines += [
+            "| | S% per seed | S% | S% within 0.1 | MEL | seeds | paper S% | paper MEL |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
         for label, rows, paper in (
             ("curriculum, stage N = 5", [d["stages"][0] for d in done], PAPER_TABLE3["stage-5"]),
             ("curriculum, stage N = 10", [d["stages"][-1] for d in done], PAPER_TABLE3["stage-10"]),
             ("from scratch N = 10, same budget", scratch, PAPER_TABLE3["scratch"]),
         ):
-            s = mean_std([100 * r["success_rate"] for r in rows]) if rows else "not run"
-            mel = mean_std([r["mel"] for r in rows]) if rows else ""
-            lines.append(f"| {label} | {s} | {mel} | {len(rows)} | {paper[0]:.1f} | {paper[1]:.2f} |")
+            per_seed = " / ".join(f"{100 * r['success_rate']:.0f}" for r in rows) or "not run"
+            s = mean_std([100 * r["success_rate"] for r in rows])
+            near = mean_std([r.get("within", {}).get("0.1", np.nan) for r in rows], 100)  # n/a: not measured then
+            mel = mean_std([r["mel"] for r in rows])
+            lines.append(
+                f"| {label} | {per_seed} | {s} | {near} | {mel} | {len(rows)} | {paper[0]:.1f} | {paper[1]:.2f} |"
+            )
         for n in (CURRICULUM_FIRST, 10):
             top = ceiling("line", n, episodes=100)
             s, mel = f"{100 * top['success_rate']:.1f}", f"{top['mel']:.1f}"
-            lines.append(f"| ceiling: scripted team, N = {n} | {s} | {mel} | | | |")
+            lines.append(f"| ceiling: scripted team, N = {n} | | {s} | | {mel} | | | |")
         budgets = sorted({sum(r["timesteps"] for r in d["stages"]) for d in done} | {r["timesteps"] for r in scratch})
         lines += ["", f"Agent-steps per run (curriculum: both stages together): {', '.join(map(str, budgets))}."]
         reused = [str(c["seed"]) for c in curricula if c.get("adopted_stages")]
         if reused:
             lines.append(
                 f"Stage N = 5 of seeds {', '.join(reused)} is `benchmarks.main_job`'s line 5 run of the seed (the same"
-                " settings, copied in by `--adopt-main-jobs`); its minutes are counted in the wall-clock."
+                " settings, copied in by `--adopt-main-jobs`); its minutes are counted in the wall-clock. Those runs"
+                " predate the near-miss figures (n/a; `ablations.md` replays them)."
             )
         minutes = [c["minutes"] for c in curricula + scratch]
     else:
