@@ -221,6 +221,13 @@ def finished_runs(budget: str, results: Path = RESULTS) -> dict[str, dict]:
     return {p.stem: json.loads(p.read_text()) for p in folder.glob("*.json")} if folder.is_dir() else {}
 
 
+def table3_runs(runs: dict[str, dict], seeds: list[int]) -> tuple[list[dict], list[dict]]:
+    """Table 3's finished cells among ``runs``: the curricula, and the runs from scratch at N = 10."""
+    curricula = [c for s in seeds if (c := runs.get(job_name(("hgatsac", "line", 10, s, "", "curriculum"))))]
+    scratch = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s)))]
+    return curricula, scratch
+
+
 def table_markdown(
     table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None, results: Path = RESULTS
 ) -> str:
@@ -229,8 +236,7 @@ def table_markdown(
     runs = finished_runs(budget, results)
     lines = [f"# Table {table}, reproduced ({budget} budget)", ""]
     if table == 3:
-        curricula = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s) + "-curriculum"))]
-        scratch = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s)))]
+        curricula, scratch = table3_runs(runs, seeds)
         done = [c["curriculum"] for c in curricula]
         lines += [
             "| | S% per seed | S% | S% within 0.1 | MEL | seeds | paper S% | paper MEL |",
@@ -322,8 +328,7 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
     panels: dict[str, dict[str, list[list[dict]]]] = {}
     curricula: list[dict] = []
     if table == 3:
-        curricula = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s) + "-curriculum"))]
-        scratch = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s)))]
+        curricula, scratch = table3_runs(runs, seeds)
         panels["line N = 10"] = {
             "curriculum 5 -> 10": [stitched_history(c["curriculum"]["stages"]) for c in curricula],
             "from scratch N = 10": [c["history"] for c in scratch],
