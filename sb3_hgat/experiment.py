@@ -508,7 +508,7 @@ def curriculum(
     for n in stages:
         stage = dict(config, n_agents=n, timesteps=timesteps_per_stage)
         folder = out / f"stage-{n}"
-        if resume and (folder / "evaluation.json").is_file():  # finished before the kill
+        if resume and has_finished(folder):  # finished before the kill
             summary = json.loads((folder / "evaluation.json").read_text())
             model = load_model(str(folder / "model.zip"), env=make_envs(stage, seed=stage["seed"]))
         else:
