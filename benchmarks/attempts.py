@@ -2,20 +2,39 @@
 
 Each attempt at a run logs its start in ``attempts.jsonl`` under the run's folder; a killed attempt
 counts up to its last checkpoint (what came after was lost and done again), the last one up to its
-``evaluation.json`` (the run's last write), or up to now while it has none.
+``evaluation.json`` (the run's last write), or up to now while it has none. Each attempt also
+names the CPU it ran on: runs resumed across sessions may change machines, and minutes from
+different CPUs do not compare.
 """
 
 from __future__ import annotations
 
 import json
+import platform
 import time
 from pathlib import Path
+
+
+def cpu_model() -> str:
+    """The CPU's model name (Linux's /proc/cpuinfo), else what ``platform`` knows."""
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.is_file():
+        for line in cpuinfo.read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    return platform.processor() or platform.machine()
 
 
 def record_attempt(out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     with (out / "attempts.jsonl").open("a") as attempts:
-        attempts.write(json.dumps({"start": time.time()}) + "\n")
+        attempts.write(json.dumps({"start": time.time(), "cpu": cpu_model()}) + "\n")
+
+
+def attempt_cpus(out: Path) -> list[str]:
+    """The CPUs a run's attempts ran on, first one first (attempts that predate the record: none)."""
+    cpus = [json.loads(line).get("cpu") for line in (out / "attempts.jsonl").read_text().splitlines()]
+    return list(dict.fromkeys(cpu for cpu in cpus if cpu))
 
 
 def kept_seconds(out: Path) -> float:

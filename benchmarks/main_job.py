@@ -24,7 +24,7 @@ from pathlib import Path
 
 import yaml
 
-from benchmarks.attempts import kept_seconds, record_attempt
+from benchmarks.attempts import attempt_cpus, kept_seconds, record_attempt
 from benchmarks.stats import mean_std
 
 RESULTS = Path(__file__).parent / "results"
@@ -51,7 +51,8 @@ def run_seed(task: str | None, seed: int, out: Path, hyperparams: str | None, ke
         record_attempt(out)
         env = {**os.environ, "OMP_NUM_THREADS": "1"}
         subprocess.run([*command, "--no-progress-bar"], check=True, stdout=subprocess.DEVNULL, env=env)
-    (out / "wall_clock.json").write_text(json.dumps({"command_seconds": round(kept_seconds(out), 1)}))
+    wall_clock = {"command_seconds": round(kept_seconds(out), 1), "cpus": attempt_cpus(out)}
+    (out / "wall_clock.json").write_text(json.dumps(wall_clock))
 
 
 def finished_seeds(runs: Path) -> list[int]:
@@ -63,9 +64,11 @@ def summarise(runs: Path, task: str | None, hyperparams: str | None) -> dict:
     for seed in finished_seeds(runs):
         folder = runs / f"seed{seed}"
         evaluation = json.loads((folder / "evaluation.json").read_text())
-        wall = json.loads((folder / "wall_clock.json").read_text())["command_seconds"]
+        wall = json.loads((folder / "wall_clock.json").read_text())
         env_kwargs = yaml.safe_load((folder / "hyperparams.yaml").read_text())["env_kwargs"]
-        per_seed.append({"seed": seed, "command_minutes": round(wall / 60, 2), "env_kwargs": env_kwargs, **evaluation})
+        minutes = round(wall["command_seconds"] / 60, 2)
+        run = {"seed": seed, "command_minutes": minutes, "cpus": wall.get("cpus", []), "env_kwargs": env_kwargs}
+        per_seed.append({**run, **evaluation})
 
     def stat(key: str, scale: float = 1.0) -> str:
         return mean_std([run[key] for run in per_seed], scale, digits=2)

@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -34,7 +35,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from benchmarks.attempts import kept_seconds, record_attempt
+from benchmarks.attempts import attempt_cpus, kept_seconds, record_attempt
 from benchmarks.stats import mean_std
 
 RESULTS = Path(__file__).parent / "results"
@@ -119,7 +120,7 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
     record_attempt(out)
     config = cell_config(algo, task, n_agents, seed, budget)
     config["save_replay_buffer"] = True  # what a resumed cell needs to go on unchanged
-    adopted_minutes = 0.0
+    adopted_minutes, cpus = 0.0, attempt_cpus(out)
     if kind == "curriculum":  # Table 3: 5 then 10 agents, half the budget each
         stages = [CURRICULUM_FIRST, n_agents]
         report = curriculum(
@@ -130,10 +131,11 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
         if adopted:
             result["adopted_stages"] = adopted
             adopted_minutes = sum(a["minutes"] for a in adopted)
+            cpus = list(dict.fromkeys(cpus + [cpu for a in adopted for cpu in a.get("cpus", [])]))
     else:
         _, _, result = train_once(config, out, progress_bar=False, resume=has_checkpoints(out))
     minutes = kept_seconds(out) / 60 + adopted_minutes
-    result.update(algo=algo, task=task, n_agents=n_agents, seed=seed, budget=budget, minutes=minutes)
+    result.update(algo=algo, task=task, n_agents=n_agents, seed=seed, budget=budget, minutes=minutes, cpus=cpus)
     path = results / "paper_runs" / budget / f"{name}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=2))
@@ -172,8 +174,9 @@ def adopt_main_jobs(results: Path, runs: Path = Path("runs")) -> list[str]:
             if path.is_file() and json.loads(path.read_text()).get("adopted_from") == str(folder):
                 path.unlink()
             continue
-        minutes = json.loads(finished.read_text())["command_seconds"] / 60
-        result.update(algo="hgatsac", seed=seed, budget="laptop", minutes=minutes, adopted_from=str(folder))
+        wall_clock = json.loads(finished.read_text())
+        minutes, cpus = wall_clock["command_seconds"] / 60, wall_clock.get("cpus", [])
+        result.update(algo="hgatsac", seed=seed, budget="laptop", minutes=minutes, cpus=cpus, adopted_from=str(folder))
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(result, indent=2))
         adopted.append(name)
@@ -201,8 +204,9 @@ def adopt_curriculum_stages(runs: Path = Path("runs")) -> list[str]:
         if has_finished(stage) or has_checkpoints(stage):
             continue
         stage.mkdir(parents=True, exist_ok=True)
-        minutes = json.loads(finished.read_text())["command_seconds"] / 60
-        (stage / "adopted.json").write_text(json.dumps({"adopted_from": str(folder), "minutes": minutes}))
+        wall_clock = json.loads(finished.read_text())
+        adoption = {"adopted_from": str(folder), "minutes": wall_clock["command_seconds"] / 60}
+        (stage / "adopted.json").write_text(json.dumps({**adoption, "cpus": wall_clock.get("cpus", [])}))
         for file in ("model.zip", "hyperparams.yaml", "wall_clock.json", "evaluation.json"):  # finished last
             shutil.copy2(folder / file, stage / file)
         adopted.append(f"{name}/{stage.name}")
@@ -226,6 +230,12 @@ def table3_runs(runs: dict[str, dict], seeds: list[int]) -> tuple[list[dict], li
     curricula = [c for s in seeds if (c := runs.get(job_name(("hgatsac", "line", 10, s, "", "curriculum"))))]
     scratch = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s)))]
     return curricula, scratch
+
+
+def machines(runs: list[dict]) -> str:
+    """Which CPUs the runs ran on, with how many runs each: minutes from different CPUs do not compare."""
+    counts = Counter(" + ".join(r.get("cpus") or ["CPU not recorded"]) for r in runs)
+    return "on " + "; ".join(f"{cpu} ({n} runs)" for cpu, n in counts.most_common())
 
 
 def table_markdown(
@@ -267,18 +277,18 @@ def table_markdown(
                 " settings, copied in by `--adopt-main-jobs`); its minutes are counted in the wall-clock. Those runs"
                 " predate the near-miss figures (n/a; `ablations.md` replays them)."
             )
-        minutes = [c["minutes"] for c in curricula + scratch]
+        counted = curricula + scratch
     else:
         cells = [cell for cell in TABLE_CELLS[table] if tasks is None or cell[0] in tasks]
         lines.append("| method | " + " | ".join(f"{t} N = {n}: S% / MEL (paper S%)" for t, n in cells) + " |")
         lines.append("|---|" + "---|" * len(cells))
-        minutes = []
+        counted = []
         for algo in methods:
             row = [NAMES[algo]]
             for task, n in cells:
                 column = TABLE_CELLS[table].index((task, n))  # the paper's column, whatever the filter
                 found = [runs[k] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
-                minutes += [r["minutes"] for r in found]
+                counted += found
                 paper = PAPER_TABLE1 if table == 1 else PAPER_TABLE2
                 paper_s = paper.get(algo, [None] * 4)[column]
                 paper_s = paper_s[0] if isinstance(paper_s, tuple) else paper_s
@@ -300,7 +310,8 @@ def table_markdown(
         "",
         f"Budget `{budget}`; seeds {', '.join(map(str, seeds))}; each run evaluated on held-out games (seeds 10000+),",
         "the evaluation count of the budget (100 for laptop and paper); mean ± std over the seeds that finished.",
-        f"Wall-clock: {sum(minutes):.1f} min of runs in all ({len(minutes)} runs, one torch thread each).",
+        f"Wall-clock: {sum(r['minutes'] for r in counted):.1f} min of runs in all ({len(counted)} runs, one torch"
+        f" thread each), {machines(counted)}.",
         f"Command: `python -m benchmarks.paper --table {table} --budget {budget} --seeds {' '.join(map(str, seeds))}`.",
         "",
     ]

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.attempts import cpu_model
+
 RESULTS = Path(__file__).parent / "results"
 
 
@@ -196,7 +198,7 @@ def profile_table(steps: int, batch_size: int = 1024, n_agents: int = 3) -> str:
 
 
 def machine() -> str:
-    return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    return f"{cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
 def main() -> None:

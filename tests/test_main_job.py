@@ -8,6 +8,7 @@ import pytest
 import yaml
 from conftest import killed_at_evaluation
 
+from benchmarks.attempts import cpu_model
 from benchmarks.main_job import run_seed, summarise
 from sb3_hgat.cli import main
 
@@ -44,6 +45,7 @@ def test_a_killed_seed_resumes_with_its_buffer_and_keeps_its_wall_clock(tmp_path
     kept = json.loads((out / "wall_clock.json").read_text())["command_seconds"]  # rounded to 0.1 s
     assert 0 < kept <= round(time.time() - began, 1)  # rounding keeps the order of kept < elapsed
     assert summary["seeds"] == [0] and summary["runs"][0]["command_minutes"] == round(kept / 60, 2)
+    assert summary["runs"][0]["cpus"] == [cpu_model()]  # the attempt that predates the record names none
 
 
 def test_a_seed_killed_after_its_evaluation_only_gets_its_wall_clock(tmp_path, monkeypatch):

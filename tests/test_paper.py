@@ -5,6 +5,7 @@ import json
 import pytest
 from conftest import killed_at_evaluation
 
+from benchmarks.attempts import cpu_model
 from benchmarks.paper import main
 
 
@@ -23,6 +24,14 @@ def test_the_smoke_table_1_runs_every_cell_resumes_a_killed_grid_and_writes_its_
     assert "| MADDPG | " in table and "(53.9)" in table  # the paper's MADDPG pursuit figure beside ours
     assert "not run" not in table and "ceiling: scripted team / chase heuristic" in table
     assert (tmp_path / "results" / "paper_table1_smoke.png").is_file()
+    assert f"on {cpu_model()} (28 runs)" in table  # the minutes say which CPU they are from
+
+
+def test_the_wall_clock_names_each_cpu_with_its_runs_and_the_runs_that_predate_the_record():
+    from benchmarks.paper import machines
+
+    runs = [{"cpus": ["Xeon A"]}, {"cpus": ["Xeon A"]}, {"cpus": ["Xeon A", "Xeon B"]}, {}]
+    assert machines(runs) == "on Xeon A (2 runs); Xeon A + Xeon B (1 runs); CPU not recorded (1 runs)"
 
 
 def test_table_3_is_the_curriculum_against_scratch(tmp_path):
@@ -102,6 +111,7 @@ def test_a_cell_killed_mid_run_goes_on_from_its_checkpoint_to_the_same_budget(tm
     assert run["timesteps"] == HGATSAC.load(out / "model.zip").num_timesteps == unbroken["timesteps"] == 900
     assert [h["timesteps"] for h in run["history"]] == [h["timesteps"] for h in unbroken["history"]]
     assert len((out / "attempts.jsonl").read_text().splitlines()) == 2 and run["minutes"] > 0
+    assert run["cpus"] == [cpu_model()]  # both attempts ran here: one CPU, named once
 
 
 def test_a_curriculum_killed_in_its_second_stage_keeps_the_first(tmp_path, monkeypatch, budget_900):
