@@ -5,7 +5,9 @@
 
 Each row is a set of runs of ``benchmarks.main_job`` (``runs/<name>/seed<S>/``); every seed's saved
 model plays the same 100 held-out games (seeds 10000+), so that the rows differ by the change only.
-Beside the rule's S% it gives the S% had the radius been 0.1 or 0.2 (a near miss shows).
+Beside the rule's S% it gives the S% had the radius been 0.1 or 0.2 (a near miss shows). The run
+folders stay on the machine that trained them: a row whose runs are not here keeps its line from
+the committed table, so a rebuild on another machine loses nothing.
 """
 
 from __future__ import annotations
@@ -149,10 +151,20 @@ def evaluate_runs(name: str, episodes: int, actor: str = "averaged") -> list[dic
     return rows
 
 
-def main() -> None:
+def committed_rows(path: Path) -> dict[tuple[str, str], str]:
+    """The rows of a table written before, by (task, change)."""
+    rows = {}
+    for line in path.read_text().splitlines() if path.is_file() else []:
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        if line.startswith("| ") and len(cells) == 11:
+            rows[(cells[0], cells[1])] = line
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=100)
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     lines = [
         "# Ablations: one change per row, the same seeds and budget as the row it is compared with",
         "",
@@ -166,11 +178,12 @@ def main() -> None:
         "| agent-steps | minutes per run |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    committed = committed_rows(RESULTS / "ablations.md")
     for task, change, name, settings, *actor in ROWS:
         runs = evaluate_runs(name, args.episodes, *actor)
         settings = f"`{settings}`" if settings != "defaults" else "defaults"
         if not runs:
-            lines.append(f"| {task} | {change} | {settings} | – | not run | | | | | | |")
+            lines.append(committed.get((task, change), f"| {task} | {change} | {settings} | – | not run | | | | | | |"))
             continue
         within = {r: [run["within"].get(r, np.nan) for run in runs] for r in ("0.1", "0.2")}
         cells = [

@@ -64,6 +64,8 @@ def summarise(runs: Path, task: str | None, hyperparams: str | None) -> dict:
     for seed in finished_seeds(runs):
         folder = runs / f"seed{seed}"
         evaluation = json.loads((folder / "evaluation.json").read_text())
+        if "chosen_checkpoint" not in evaluation and (folder / "selection.json").is_file():  # benchmarks.checkpoints'
+            evaluation["chosen_checkpoint"] = json.loads((folder / "selection.json").read_text())
         wall = json.loads((folder / "wall_clock.json").read_text())
         env_kwargs = yaml.safe_load((folder / "hyperparams.yaml").read_text())["env_kwargs"]
         minutes = round(wall["command_seconds"] / 60, 2)

@@ -48,7 +48,8 @@ def row(summary: dict, ceiling: dict, name: str) -> tuple[str, tuple[bool, bool]
     runs = summary["runs"]
     key = (summary["task"], summary["n_agents"])
     s_values = [100 * r["success_rate"] for r in runs]
-    chosen = [select(Path("runs") / name / f"seed{r['seed']}") for r in runs]
+    # the summary keeps each seed's choice; runs summarised before it did are chosen in their folder
+    chosen = [r.get("chosen_checkpoint") or select(Path("runs") / name / f"seed{r['seed']}") for r in runs]
     chosen_s = [100 * c["success_rate"] for c in chosen]
     ceiling_s = 100 * ceiling["success_rate"]
     bar = target(*key, ceiling_s)
@@ -95,10 +96,10 @@ def plot(summaries: list[dict], path: Path) -> None:
     fig.savefig(path, dpi=110)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--names", nargs="+", help="summaries to tabulate (default: every main_job_*.json)")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     from envs.scripted import ceiling
 
     names = args.names or sorted(p.stem for p in RESULTS.glob("main_job_*.json"))

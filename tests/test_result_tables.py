@@ -1,0 +1,59 @@
+"""The result tables rebuild on a machine without the runs: what was measured elsewhere is kept."""
+
+import json
+
+import yaml
+
+import benchmarks.ablations as ablations
+from sb3_hgat.cli import main as sb3_hgat_main
+
+TINY = {
+    "n_envs": 2,
+    "timesteps": 600,
+    "eval_episodes": 4,
+    "eval_freq": 300,
+    "algorithm": {"learning_starts": 100, "batch_size": 32, "buffer_size": 10_000},
+}
+
+
+def test_a_rebuild_replays_the_runs_here_and_keeps_the_committed_rows_of_runs_elsewhere(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(ablations, "RESULTS", tmp_path / "results")
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(TINY))
+    out = tmp_path / "runs" / "here" / "seed0"
+    argv = ["train", "--hyperparams", "tiny.yaml", "--out", str(out), "--no-progress-bar"]
+    assert sb3_hgat_main(argv) == 0
+    (out / "wall_clock.json").write_text(json.dumps({"command_seconds": 60.0}))
+    kept = "| navigation N = 3 | trained elsewhere | defaults | 0, 1, 2 | 90 / 91 / 92 | **91.0 ± 0.8** | | | | | |"
+    stale = "| navigation N = 3 | trained here | defaults | 0 | 7 | **7.0 ± 0.0** | | | | | |"
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "ablations.md").write_text("\n".join(["# old", "", kept, stale, ""]))
+    monkeypatch.setattr(
+        ablations,
+        "ROWS",
+        [
+            ("navigation N = 3", "trained elsewhere", "elsewhere", "defaults"),
+            ("navigation N = 3", "trained here", "here", "defaults"),
+            ("navigation N = 3", "never trained", "nowhere", "defaults"),
+        ],
+    )
+    ablations.main(["--episodes", "4"])
+    table = (tmp_path / "results" / "ablations.md").read_text().splitlines()
+    assert kept in table  # its runs are on another machine: the committed line stays
+    assert stale not in table  # its runs are here: replayed
+    replayed = next(line for line in table if "| trained here |" in line).split(" | ")
+    assert replayed[3] == "0" and replayed[-2] == "600" and replayed[-1] == "1.0 ± 0.0 |"
+    assert "| never trained | defaults | – | not run |" in "\n".join(table)
+
+
+def test_the_task_table_rebuilds_from_the_committed_summaries_alone(tmp_path, monkeypatch):
+    import shutil
+
+    import benchmarks.tasks as tasks
+
+    monkeypatch.chdir(tmp_path)  # no runs/ here: the run folders stayed on the machine that trained them
+    shutil.copy(tasks.RESULTS / "main_job_line5.json", tmp_path)
+    monkeypatch.setattr(tasks, "RESULTS", tmp_path)
+    tasks.main(["--names", "main_job_line5"])
+    line = next(row for row in (tmp_path / "tasks.md").read_text().splitlines() if row.startswith("| line | 5 |"))
+    assert "| 100 / 98 / 100 | **99.3 ± 0.9** | 100 / 99 / 100: **99.7 ± 0.5** |" in line
