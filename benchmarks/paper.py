@@ -153,11 +153,12 @@ def adopt_main_jobs(results: Path, runs: Path = Path("runs")) -> list[str]:
     """File the runs of ``benchmarks.main_job`` as the laptop grid's HGATSAC cells where they are
     the same runs: their settings (``hyperparams.yaml``) are the cell's. A run on another recipe
     or budget (a ``--hyperparams`` file) is not adopted, and a cell adopted from it before is removed,
-    as is a cell whose run folder holds no finished run any more (moved away, or run again)."""
+    as is a cell whose run folder is here but holds no finished run (being run again). A cell whose
+    run folder is not here at all stays: the folder is on the machine that trained it."""
     adopted = []
     for cell_file in sorted((results / "paper_runs" / "laptop").glob("hgatsac-*.json")):
         source = json.loads(cell_file.read_text()).get("adopted_from")
-        if source is not None and not (Path(source) / "wall_clock.json").is_file():
+        if source is not None and Path(source).is_dir() and not (Path(source) / "wall_clock.json").is_file():
             cell_file.unlink()
     for finished in sorted(runs.glob("main_job_*/seed*/wall_clock.json")):
         folder = finished.parent

@@ -166,12 +166,14 @@ def test_main_job_runs_become_laptop_cells_only_when_their_settings_are_the_cell
     cells.mkdir(parents=True)
     stale = cells / "hgatsac-navigation7-seed0.json"  # adopted before the check existed
     stale.write_text(json.dumps({"adopted_from": str(tmp_path / "runs" / "main_job_navigation7_long" / "seed0")}))
-    moved = cells / "hgatsac-pursuit4-seed1.json"  # its run was moved away, or is being run again
-    moved.write_text(json.dumps({"adopted_from": str(tmp_path / "runs" / "main_job_pursuit4" / "seed1")}))
+    again = cells / "hgatsac-pursuit4-seed1.json"  # its run is being run again
+    again.write_text(json.dumps({"adopted_from": str(tmp_path / "runs" / "main_job_pursuit4" / "seed1")}))
     (tmp_path / "runs" / "main_job_pursuit4" / "seed1").mkdir(parents=True)
+    elsewhere = cells / "hgatsac-line5-seed0.json"  # its run folder stayed on the machine that trained it
+    elsewhere.write_text(json.dumps({"adopted_from": str(tmp_path / "runs" / "main_job_line5" / "seed0")}))
     assert adopt_main_jobs(tmp_path / "results", tmp_path / "runs") == ["hgatsac-navigation3-seed0"]
     assert json.loads((cells / "hgatsac-navigation3-seed0.json").read_text())["minutes"] == 1.0
-    assert not stale.exists() and not moved.exists()
+    assert not stale.exists() and not again.exists() and elsewhere.exists()
 
 
 def test_line5_main_job_runs_become_table3_first_stages_only_when_their_settings_are_the_stages(tmp_path):
@@ -202,6 +204,7 @@ def test_line5_main_job_runs_become_table3_first_stages_only_when_their_settings
     assert json.loads((stage / "adopted.json").read_text()) == {
         "adopted_from": str(runs / "main_job_line5" / "seed0"),
         "minutes": 2.0,
+        "cpus": [],  # its wall-clock predates the record of CPUs
     }
     assert not (begun.parent / "evaluation.json").exists()
     assert adopt_curriculum_stages(runs) == []  # once only
