@@ -10,7 +10,8 @@ task's recipe, the method's defaults) with the budget's overrides; two run at a 
 cores, one torch thread each. Every finished run is a JSON under
 ``benchmarks/results/paper_runs/<budget>/``, so a killed grid resumes where it stopped, and a run
 killed mid-way (a session's end) goes on from its last checkpoint with its replay buffer: a grid
-longer than a session takes several sessions. Output: ``paper_table<T>.md`` (S% and MEL,
+longer than a session takes several sessions. ``--methods``, ``--tasks`` and ``--seeds`` pick
+what runs; the table always holds every finished run of its budget. Output: ``paper_table<T>.md`` (S% and MEL,
 mean ± std over seeds, the paper's figure beside each, the ceiling as a row) and
 ``paper_table<T>.png`` (S% and return against agent-steps, a panel per task).
 
@@ -384,7 +385,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--budget", default="laptop", choices=["smoke", "laptop", "paper"])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
-    parser.add_argument("--tasks", nargs="+", help="only these tasks' columns (default: the table's)")
+    parser.add_argument("--tasks", nargs="+", help="run only these tasks' columns (default: the table's)")
     parser.add_argument("--workers", type=int, default=2, help="runs at a time, one torch thread each")
     parser.add_argument("--aggregate-only", action="store_true", help="only rebuild the table from finished runs")
     parser.add_argument("--results", type=Path, default=RESULTS, help="where the run JSONs and tables go")
@@ -407,9 +408,11 @@ def main(argv: list[str] | None = None) -> None:
             futures = [pool.submit(run_cell, job, args.results, args.runs) for job in todo]
             for future in futures:
                 print(f"finished {future.result()}", flush=True)
-    text = table_markdown(args.table, args.methods, args.seeds, args.budget, args.tasks, args.results)
+    # --methods, --tasks and --seeds pick what runs; the table is the whole table, every finished run in it
+    seeds = sorted(set(args.seeds) | {run["seed"] for run in finished_runs(args.budget, args.results).values()})
+    text = table_markdown(args.table, list(METHODS), seeds, args.budget, None, args.results)
     (args.results / f"{table_stem(args.table, args.budget)}.md").write_text(text)
-    plot(args.table, args.methods, args.seeds, args.budget, args.tasks, args.results)
+    plot(args.table, list(METHODS), seeds, args.budget, None, args.results)
     print(text)
 
 

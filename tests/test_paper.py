@@ -13,6 +13,8 @@ def test_the_smoke_table_1_runs_every_cell_resumes_a_killed_grid_and_writes_its_
     argv = ["--table", "1", "--budget", "smoke", "--seeds", "0", "--workers", "2"]
     argv += ["--results", str(tmp_path / "results"), "--runs", str(tmp_path)]
     main([*argv, "--methods", "hgatsac", "--tasks", "pursuit"])  # a grid killed after its first run
+    first = (tmp_path / "results" / "paper_table1_smoke.md").read_text()
+    assert "| MADDPG | not run (47.4) |" in first  # the whole table, the cells still to run marked
     capsys.readouterr()
     main(argv)
     assert "27 of 28 runs to go" in capsys.readouterr().out  # only the missing ones ran
@@ -208,3 +210,14 @@ def test_line5_main_job_runs_become_table3_first_stages_only_when_their_settings
     }
     assert not (begun.parent / "evaluation.json").exists()
     assert adopt_curriculum_stages(runs) == []  # once only
+
+
+def test_a_table_built_from_some_seeds_keeps_the_finished_runs_of_the_others(tmp_path):
+    cells = tmp_path / "paper_runs" / "laptop"
+    cells.mkdir(parents=True)
+    for seed, success in ((0, 0.5), (1, 0.7)):
+        run = {"success_rate": success, "mel": 12.0, "minutes": 10.0, "history": [], "seed": seed}
+        (cells / f"sac-navigation3-seed{seed}.json").write_text(json.dumps(run))
+    main(["--table", "1", "--seeds", "0", "--aggregate-only", "--results", str(tmp_path)])
+    table = (tmp_path / "paper_table1.md").read_text()
+    assert "| SAC (SB3, shared) | 60.0 ± 10.0 / 12.0 ± 0.0 (–) |" in table and "seeds 0, 1;" in table
