@@ -95,7 +95,8 @@ ROWS = [
     ("line N = 5", "the default (force action; trained before the averaged actor)", "main_job_line5", "defaults"),
     (
         "line N = 5",
-        "communicating actor, 3 rounds of messages (no averaged actor, as in the row above)",
+        "communicating actor, 3 rounds of messages (no averaged actor, as in the row above; its minutes are"
+        " from a CPU about 2.2x slower than the row above's)",
         "comm_line5",
         "benchmarks/ablations/line_communication.yaml",
     ),
