@@ -370,7 +370,8 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
         axes[1, column].set_xlabel("agent-steps (M)")
     axes[0, 0].set_ylabel("S% (mean over seeds)")
     axes[1, 0].set_ylabel("mean return")
-    axes[0, 0].legend(fontsize=6)
+    if axes[0, 0].get_legend_handles_labels()[0]:  # no curve yet in the first panel: no legend
+        axes[0, 0].legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(results / f"{table_stem(table, budget)}.png", dpi=110)
 
