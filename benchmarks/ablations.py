@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.attempts import written_wall_clock
 from benchmarks.stats import mean_std
 
 RESULTS = Path(__file__).parent / "results"
@@ -146,7 +147,7 @@ def evaluate_runs(name: str, episodes: int, actor: str = "averaged") -> list[dic
         env.seed(EVAL_SEED)  # loading re-seeded it with the training seed
         result = evaluate(model, env, episodes)
         saved = json.loads((folder / "evaluation.json").read_text())
-        minutes = json.loads((folder / "wall_clock.json").read_text())["command_seconds"] / 60
+        minutes, _ = written_wall_clock(folder)
         seed = int(folder.name.removeprefix("seed"))
         rows.append({"seed": seed, "timesteps": saved["timesteps"], "minutes": minutes, **result.as_dict()})
     return rows

@@ -31,6 +31,13 @@ def record_attempt(out: Path) -> None:
         attempts.write(json.dumps({"start": time.time(), "cpu": cpu_model()}) + "\n")
 
 
+def written_wall_clock(folder: Path) -> tuple[float, list[str]]:
+    """A finished run's minutes and CPUs, from the ``wall_clock.json`` benchmarks.main_job writes
+    (older files name no CPU)."""
+    wall_clock = json.loads((folder / "wall_clock.json").read_text())
+    return wall_clock["command_seconds"] / 60, wall_clock.get("cpus", [])
+
+
 def attempt_cpus(out: Path) -> list[str]:
     """The CPUs a run's attempts ran on, first one first (attempts that predate the record: none)."""
     cpus = [json.loads(line).get("cpu") for line in (out / "attempts.jsonl").read_text().splitlines()]

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import yaml
 
-from benchmarks.attempts import attempt_cpus, kept_seconds, record_attempt
+from benchmarks.attempts import attempt_cpus, kept_seconds, record_attempt, written_wall_clock
 from benchmarks.stats import mean_std
 
 RESULTS = Path(__file__).parent / "results"
@@ -66,10 +66,9 @@ def summarise(runs: Path, task: str | None, hyperparams: str | None) -> dict:
         evaluation = json.loads((folder / "evaluation.json").read_text())
         if "chosen_checkpoint" not in evaluation and (folder / "selection.json").is_file():  # benchmarks.checkpoints'
             evaluation["chosen_checkpoint"] = json.loads((folder / "selection.json").read_text())
-        wall = json.loads((folder / "wall_clock.json").read_text())
         env_kwargs = yaml.safe_load((folder / "hyperparams.yaml").read_text())["env_kwargs"]
-        minutes = round(wall["command_seconds"] / 60, 2)
-        run = {"seed": seed, "command_minutes": minutes, "cpus": wall.get("cpus", []), "env_kwargs": env_kwargs}
+        minutes, cpus = written_wall_clock(folder)
+        run = {"seed": seed, "command_minutes": round(minutes, 2), "cpus": cpus, "env_kwargs": env_kwargs}
         per_seed.append({**run, **evaluation})
 
     def stat(key: str, scale: float = 1.0) -> str:

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from benchmarks.attempts import attempt_cpus, kept_seconds, record_attempt
+from benchmarks.attempts import attempt_cpus, kept_seconds, record_attempt, written_wall_clock
 from benchmarks.stats import mean_std
 
 RESULTS = Path(__file__).parent / "results"
@@ -176,8 +176,7 @@ def adopt_main_jobs(results: Path, runs: Path = Path("runs")) -> list[str]:
             if path.is_file() and json.loads(path.read_text()).get("adopted_from") == str(folder):
                 path.unlink()
             continue
-        wall_clock = json.loads(finished.read_text())
-        minutes, cpus = wall_clock["command_seconds"] / 60, wall_clock.get("cpus", [])
+        minutes, cpus = written_wall_clock(folder)
         result.update(algo="hgatsac", seed=seed, budget="laptop", minutes=minutes, cpus=cpus, adopted_from=str(folder))
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(result, indent=2))
@@ -206,9 +205,8 @@ def adopt_curriculum_stages(runs: Path = Path("runs")) -> list[str]:
         if has_finished(stage) or has_checkpoints(stage):
             continue
         stage.mkdir(parents=True, exist_ok=True)
-        wall_clock = json.loads(finished.read_text())
-        adoption = {"adopted_from": str(folder), "minutes": wall_clock["command_seconds"] / 60}
-        (stage / "adopted.json").write_text(json.dumps({**adoption, "cpus": wall_clock.get("cpus", [])}))
+        minutes, cpus = written_wall_clock(folder)
+        (stage / "adopted.json").write_text(json.dumps({"adopted_from": str(folder), "minutes": minutes, "cpus": cpus}))
         for file in ("model.zip", "hyperparams.yaml", "wall_clock.json", "evaluation.json"):  # finished last
             shutil.copy2(folder / file, stage / file)
         adopted.append(f"{name}/{stage.name}")
