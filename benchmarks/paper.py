@@ -2,6 +2,7 @@
 
     python -m benchmarks.paper --table 1 [--budget smoke|laptop|paper] [--seeds 0 1 2] [--workers 2]
     python -m benchmarks.paper --table 1 --aggregate-only     # rebuild the table from finished runs
+    python -m benchmarks.paper --table 1 --plan               # the runs to go, with expected minutes
 
 Table 1: every method on navigation 3, line 5, polygon 4 and pursuit 4. Table 2: navigation at 3,
 7, 11 and 15 agents. Table 3: HGATSAC's line 5 -> 10 curriculum against training 10 from scratch
@@ -27,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import shutil
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
@@ -36,7 +38,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from benchmarks.attempts import attempt_cpus, kept_seconds, record_attempt, written_wall_clock
+from benchmarks.attempts import attempt_cpus, cpu_model, kept_seconds, record_attempt, written_wall_clock
 from benchmarks.stats import mean_std
 
 RESULTS = Path(__file__).parent / "results"
@@ -103,6 +105,29 @@ def run_name(algo: str, task: str, n_agents: int, seed: int) -> str:
 
 def job_name(job: tuple) -> str:
     return run_name(*job[:4]) + ("-curriculum" if job[5] == "curriculum" else "")
+
+
+def expected_minutes(job: tuple, done: dict[str, dict], cpu: str) -> float | None:
+    """How long ``job`` should take: the mean minutes of its finished siblings (the same method and
+    cell, other seeds), those on ``cpu`` where any ran on it; None where none has finished."""
+    cell = re.sub(r"-seed\d+", "", job_name(job))
+    siblings = [run for name, run in done.items() if re.sub(r"-seed\d+", "", name) == cell]
+    here = [run for run in siblings if run.get("cpus") == [cpu]]
+    return float(np.mean([run["minutes"] for run in here or siblings])) if siblings else None
+
+
+def plan(todo: list[tuple], done: dict[str, dict], workers: int) -> str:
+    """The runs still to go, each with its expected minutes, so that a session can pick what fits."""
+    cpu = cpu_model()
+    expected = [expected_minutes(job, done, cpu) for job in todo]
+    lines = [f"{job_name(job)}: " + ("? min" if m is None else f"{m:.0f} min") for job, m in zip(todo, expected)]
+    known = [m for m in expected if m is not None]
+    lines.append(
+        f"{len(todo)} runs; the {len(known)} with finished siblings about {sum(known):.0f} min of one core"
+        f" ({sum(known) / max(1, workers):.0f} min on {max(1, workers)} workers), from those siblings' minutes"
+        f" (on {cpu} where they ran on it)"
+    )
+    return "\n".join(lines)
 
 
 def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, runs: Path = Path("runs")) -> str:
@@ -386,6 +411,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
     parser.add_argument("--tasks", nargs="+", help="run only these tasks' columns (default: the table's)")
     parser.add_argument("--workers", type=int, default=2, help="runs at a time, one torch thread each")
+    parser.add_argument("--plan", action="store_true", help="only list the runs to go, with their expected minutes")
     parser.add_argument("--aggregate-only", action="store_true", help="only rebuild the table from finished runs")
     parser.add_argument("--results", type=Path, default=RESULTS, help="where the run JSONs and tables go")
     parser.add_argument("--runs", type=Path, default=Path("runs"), help="where the runs' folders go")
@@ -403,6 +429,9 @@ def main(argv: list[str] | None = None) -> None:
         jobs = grid(args.table, args.methods, args.seeds, args.budget, args.tasks)
         todo = [job for job in jobs if job_name(job) not in done]
         print(f"table {args.table}, {args.budget} budget: {len(todo)} of {len(jobs)} runs to go", flush=True)
+        if args.plan:
+            print(plan(todo, done, args.workers))
+            return
         with ProcessPoolExecutor(max(1, args.workers)) as pool:
             futures = [pool.submit(run_cell, job, args.results, args.runs) for job in todo]
             for future in futures:
