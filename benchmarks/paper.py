@@ -352,9 +352,10 @@ def stitched_history(stages: list[dict]) -> list[dict]:
     return history
 
 
-def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None, results: Path) -> None:
+def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None, results: Path) -> Any:
     """S% and return against agent-steps, means over the seeds that finished: a panel per task and
-    a curve per method; Table 3's one panel has the curriculum (both stages) and from-scratch."""
+    a curve per method, each method in one colour in every panel, named in one legend; Table 3's
+    one panel has the curriculum (both stages) and from-scratch. Returns the figure."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -375,6 +376,8 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
                 NAMES[algo]: [runs[k]["history"] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
                 for algo in methods
             }
+    labels = list(dict.fromkeys(label for curves_by_label in panels.values() for label in curves_by_label))
+    colours = {label: f"C{i}" for i, label in enumerate(labels)}
     fig, axes = plt.subplots(2, len(panels), figsize=(3.4 * max(len(panels), 1.5), 5.5), squeeze=False)
     for column, (title, curves_by_label) in enumerate(panels.items()):
         for label, curves in curves_by_label.items():
@@ -385,7 +388,7 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
             steps = [h["timesteps"] / 1e6 for h in curves[0][:length]]
             for row, key, scale in ((0, "success_rate", 100), (1, "mean_return", 1)):
                 values = np.mean([[scale * h[key] for h in c[:length]] for c in curves], axis=0)
-                axes[row, column].plot(steps, values, label=label)
+                axes[row, column].plot(steps, values, label=label, color=colours[label])
         if table == 3 and curricula:  # where the team grows
             for row in (0, 1):
                 axes[row, column].axvline(curricula[0]["curriculum"]["stages"][0]["timesteps"] / 1e6, ls=":", c="grey")
@@ -393,10 +396,14 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
         axes[1, column].set_xlabel("agent-steps (M)")
     axes[0, 0].set_ylabel("S% (mean over seeds)")
     axes[1, 0].set_ylabel("mean return")
-    if axes[0, 0].get_legend_handles_labels()[0]:  # no curve yet in the first panel: no legend
-        axes[0, 0].legend(fontsize=6)
+    drawn = {label: line for ax in axes[0] for line in ax.get_lines() if (label := line.get_label()) in colours}
     fig.tight_layout()
+    if drawn:  # one legend for every panel, in the methods' order, below them
+        order = [label for label in labels if label in drawn]
+        fig.legend([drawn[label] for label in order], order, loc="lower center", ncol=len(order), fontsize=7)
+        fig.subplots_adjust(bottom=0.16)
     fig.savefig(results / f"{table_stem(table, budget)}.png", dpi=110)
+    return fig
 
 
 def table_stem(table: int, budget: str) -> str:
@@ -440,7 +447,9 @@ def main(argv: list[str] | None = None) -> None:
     seeds = sorted(set(args.seeds) | {run["seed"] for run in finished_runs(args.budget, args.results).values()})
     text = table_markdown(args.table, list(METHODS), seeds, args.budget, None, args.results)
     (args.results / f"{table_stem(args.table, args.budget)}.md").write_text(text)
-    plot(args.table, list(METHODS), seeds, args.budget, None, args.results)
+    import matplotlib.pyplot as plt
+
+    plt.close(plot(args.table, list(METHODS), seeds, args.budget, None, args.results))
     print(text)
 
 

@@ -239,3 +239,24 @@ def test_the_plan_lists_the_runs_to_go_with_their_siblings_minutes_and_runs_noth
     assert "the 3 with finished siblings about 80 min of one core (40 min on 2 workers)" in out
     assert sorted(p.name for p in folder.iterdir()) == sorted(f"{name}.json" for name in siblings)
     assert not (tmp_path / "runs").exists() and not (tmp_path / "results" / "paper_table1.md").exists()
+
+
+def test_each_method_has_one_colour_in_every_panel_and_the_legend_names_it(tmp_path):
+    import matplotlib.pyplot as plt
+
+    from benchmarks.paper import METHODS, plot
+
+    folder = tmp_path / "paper_runs" / "laptop"
+    folder.mkdir(parents=True)
+    history = [{"timesteps": t, "success_rate": 0.5, "mean_return": -1.0} for t in (100, 200)]
+    for name in ("maddpg-line5-seed0", "hgatsac-line5-seed0", "hgatsac-pursuit4-seed0"):  # pursuit: HGATSAC alone
+        (folder / f"{name}.json").write_text(json.dumps({"seed": 0, "history": history}))
+    figure = plot(1, list(METHODS), [0], "laptop", None, tmp_path)
+    colours = {}
+    for axis in figure.axes:
+        for line in axis.get_lines():
+            colours.setdefault(line.get_label(), set()).add(line.get_color())
+    assert set(colours) == {"MADDPG", "HGATSAC (MAHGAC)"}
+    assert all(len(c) == 1 for c in colours.values()) and colours["MADDPG"] != colours["HGATSAC (MAHGAC)"]
+    assert [t.get_text() for t in figure.legends[0].get_texts()] == ["MADDPG", "HGATSAC (MAHGAC)"]
+    plt.close(figure)
