@@ -54,6 +54,16 @@ def test_the_hard_gate_silences_the_teammates_it_drops():
     torch.testing.assert_close(attention(codes), super(TwoStageAttention, attention).forward(codes))
 
 
+def test_the_gate_reads_every_pair_as_its_mlp_on_the_concatenated_codes():
+    torch.manual_seed(0)
+    attention = TwoStageAttention(8, 2, n_critics=2)
+    codes = torch.randn(2, 5, 4, 8)  # (critics, teams, agents, code)
+    n = codes.shape[2]
+    pairs = torch.cat([codes.unsqueeze(3).expand(-1, -1, -1, n, -1), codes.unsqueeze(2).expand(-1, -1, n, -1, -1)], -1)
+    reference = attention.gate(pairs.flatten(1, 3)).view(2, 5, n, n, 2)  # [i, j]: the MLP on (code_i, code_j)
+    torch.testing.assert_close(attention.gate_logits(codes), reference, rtol=1e-5, atol=1e-5)
+
+
 def test_the_hard_gate_is_zero_or_one_and_its_gradients_flow(monkeypatch):
     torch.manual_seed(0)
     attention = TwoStageAttention(8, 2)
