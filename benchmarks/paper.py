@@ -238,10 +238,26 @@ def adopt_curriculum_stages(runs: Path = Path("runs")) -> list[str]:
     return adopted
 
 
+def selected_cells(table: int, tasks: list[str] | None) -> list[tuple[str, int]]:
+    """Table 1 or 2's cells (task, N) named by ``tasks``: a task (every team size of it) or a
+    task with its team size, as in the runs' names (``navigation7``); None: every cell."""
+    cells = TABLE_CELLS[table]
+    if tasks is None:
+        return cells
+    names = list(dict.fromkeys([task for task, _ in cells] + [f"{task}{n}" for task, n in cells]))
+    unknown = [name for name in tasks if name not in names]
+    if unknown:
+        raise ValueError(
+            f"table {table} has no cell {', '.join(map(repr, unknown))}: name a task or a task with its team size, "
+            f"one of {', '.join(names)}"
+        )
+    return [(task, n) for task, n in cells if task in tasks or f"{task}{n}" in tasks]
+
+
 def grid(table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None) -> list[tuple]:
     if table == 3:  # the curriculum and the from-scratch run on its total budget, two separate cells
         return [("hgatsac", "line", 10, seed, budget, kind) for seed in seeds for kind in ("curriculum", "train")]
-    cells = [cell for cell in TABLE_CELLS[table] if tasks is None or cell[0] in tasks]
+    cells = selected_cells(table, tasks)
     return [(algo, task, n, seed, budget, "train") for task, n in cells for algo in methods for seed in seeds]
 
 
@@ -304,7 +320,7 @@ def table_markdown(
             )
         counted = curricula + scratch
     else:
-        cells = [cell for cell in TABLE_CELLS[table] if tasks is None or cell[0] in tasks]
+        cells = selected_cells(table, tasks)
         lines.append("| method | " + " | ".join(f"{t} N = {n}: S% / MEL (paper S%)" for t, n in cells) + " |")
         lines.append("|---|" + "---|" * len(cells))
         counted = []
@@ -371,7 +387,7 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
             "from scratch N = 10": [c["history"] for c in scratch],
         }
     else:
-        for task, n in [cell for cell in TABLE_CELLS[table] if tasks is None or cell[0] in tasks]:
+        for task, n in selected_cells(table, tasks):
             panels[f"{task} N = {n}"] = {
                 NAMES[algo]: [runs[k]["history"] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
                 for algo in methods
@@ -416,7 +432,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--budget", default="laptop", choices=["smoke", "laptop", "paper"])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
-    parser.add_argument("--tasks", nargs="+", help="run only these tasks' columns (default: the table's)")
+    parser.add_argument(
+        "--tasks",
+        nargs="+",
+        help="run only these columns: a task (navigation: every team size) or one cell (navigation7); default: all",
+    )
     parser.add_argument("--workers", type=int, default=2, help="runs at a time, one torch thread each")
     parser.add_argument("--plan", action="store_true", help="only list the runs to go, with their expected minutes")
     parser.add_argument("--aggregate-only", action="store_true", help="only rebuild the table from finished runs")
@@ -428,6 +448,13 @@ def main(argv: list[str] | None = None) -> None:
         help="file benchmarks.main_job's runs as HGATSAC's laptop cells (and Table 3's first stages) first",
     )
     args = parser.parse_args(argv)
+    if args.tasks is not None:
+        if args.table == 3:
+            parser.error("table 3 has one cell (line 5 -> 10 against 10 from scratch): --tasks is for tables 1 and 2")
+        try:
+            selected_cells(args.table, args.tasks)
+        except ValueError as error:
+            parser.error(str(error))
     if args.adopt_main_jobs:
         adopted = adopt_main_jobs(args.results, args.runs) + adopt_curriculum_stages(args.runs)
         print(f"adopted {', '.join(adopted) or 'nothing'}")

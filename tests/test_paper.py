@@ -241,6 +241,18 @@ def test_the_plan_lists_the_runs_to_go_with_their_siblings_minutes_and_runs_noth
     assert not (tmp_path / "runs").exists() and not (tmp_path / "results" / "paper_table1.md").exists()
 
 
+def test_tasks_pick_a_task_or_one_team_size_and_an_unknown_name_is_refused(tmp_path, capsys):
+    argv = ["--table", "2", "--methods", "sac", "--plan", "--results", str(tmp_path)]
+    main([*argv, "--tasks", "navigation7", "navigation15"])
+    out = capsys.readouterr().out
+    assert "6 of 6 runs to go" in out and "sac-navigation7-seed0" in out and "navigation11" not in out
+    main([*argv, "--tasks", "navigation"])
+    assert "12 of 12 runs to go" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main([*argv, "--tasks", "navigation9"])
+    assert "table 2 has no cell 'navigation9'" in capsys.readouterr().err
+
+
 def test_each_method_has_one_colour_in_every_panel_and_the_legend_names_it(tmp_path):
     import matplotlib.pyplot as plt
 
