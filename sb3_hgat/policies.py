@@ -139,7 +139,7 @@ class TwoStageAttention(TeamAttention):
 
         Its first layer runs on code_i and on code_j apart, and each pair sums the two halves: the
         product of the concatenated pair, N times fewer operations (the gate's forward and backward
-        2x faster at 4-7 agents, measured)."""
+        1.3x faster at 3 agents, 2x at 4-7, 3x at 15, measured at batch 256)."""
         k, batch, n, c = codes.shape
         first, activation, last = self.gate
         flat = codes.reshape(k, batch * n, c)
