@@ -4,8 +4,9 @@
     python -m benchmarks.throughput train [--steps 20] [--threads 1 2] # -> benchmarks/results/train_throughput.md
     python -m benchmarks.throughput profile                           # -> benchmarks/results/train_profile.md
 
-``env``: agent-steps per second of the env layer vs the SuperSuit recipe vs a bare MPE2 loop, all
-stepping ``simple_spread_v3`` (navigation) with the same continuous random actions.
+``env``: agent-steps per second of the env layer (on ``sb3_hgat.physics`` and on MPE2's own world
+step) vs the SuperSuit recipe vs a bare MPE2 loop, all stepping ``simple_spread_v3`` (navigation)
+with the same continuous random actions; and every task's layer at 8 games, on either step.
 ``train``: gradient steps per second of HGATSAC vs SB3's ``SAC("MlpPolicy")`` on the same VecEnv,
 the same replay contents, the same batch size (agent rows) and the same torch thread count.
 ``profile``: torch.profiler's table of one HGATSAC update at the paper's sizes, by operator.
@@ -18,6 +19,7 @@ import os
 import platform
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -59,7 +61,9 @@ def bare_mpe2(n_agents: int, n_envs: int) -> tuple[Callable[[], None], int]:
 def _vec_stepper(venv) -> tuple[Callable[[], None], int]:
     venv.reset()
     rng = np.random.default_rng(0)
-    return lambda: venv.step(rng.random((venv.num_envs, 5), dtype=np.float32)), venv.num_envs
+    space = venv.action_space
+    shape = (venv.num_envs, *space.shape)
+    return lambda: venv.step(rng.uniform(space.low, space.high, shape).astype(np.float32)), venv.num_envs
 
 
 def supersuit(n_agents: int, n_envs: int) -> tuple[Callable[[], None], int]:
@@ -71,11 +75,22 @@ def supersuit(n_agents: int, n_envs: int) -> tuple[Callable[[], None], int]:
     return _vec_stepper(ss.concat_vec_envs_v1(env, n_envs, num_cpus=0, base_class="stable_baselines3"))
 
 
-def ours(n_agents: int, n_envs: int) -> tuple[Callable[[], None], int]:
-    """``envs.make_vec_env("navigation")``: graph observations, success, SB3 infos."""
+def ours(n_agents: int, n_envs: int, task: str = "navigation") -> tuple[Callable[[], None], int]:
+    """``envs.make_vec_env(task)``: graph observations, success, SB3 infos, the array physics."""
     from envs import make_vec_env
 
-    return _vec_stepper(make_vec_env("navigation", n_agents, n_envs=n_envs, seed=0))
+    return _vec_stepper(make_vec_env(task, n_agents, n_envs=n_envs, seed=0))
+
+
+def ours_on_mpe2_step(n_agents: int, n_envs: int, task: str = "navigation") -> tuple[Callable[[], None], int]:
+    """The same VecEnv stepping MPE2's own ``World.step`` and scenario rewards (the code before
+    :mod:`sb3_hgat.physics`)."""
+    from unittest import mock
+
+    from envs import make_vec_env
+
+    with mock.patch("sb3_hgat.mpe.unsupported", lambda raw: "measuring MPE2's own step"):
+        return _vec_stepper(make_vec_env(task, n_agents, n_envs=n_envs, seed=0))
 
 
 def best_of(timers: dict[str, Callable[[], float]], rounds: int = 3) -> dict[str, float]:
@@ -92,34 +107,57 @@ def markdown_table(header: list[str], rows: list[str]) -> list[str]:
     return ["| " + " | ".join(header) + " |", "|---" * len(header) + "|", *rows]
 
 
+def timed(makers: dict[str, Callable[[], tuple[Callable[[], None], int]]], seconds: float, rounds: int) -> dict:
+    """Each maker's stepper, warmed up, then timed in interleaved rounds: the best rate of each."""
+    timers = {}
+    for name, make in makers.items():
+        step, per_call = make()
+        for _ in range(10):  # warm-up
+            step()
+        timers[name] = lambda step=step, per_call=per_call: _rate(step, per_call, seconds / rounds)
+    return best_of(timers, rounds)
+
+
 def env_table(seconds: float, rounds: int = 3) -> str:
     rows, overheads = [], []
     for n_agents in (3, 7, 15):
         for n_envs in (1, 8, 32):
-            timers = {}
-            for make in (bare_mpe2, supersuit, ours):
-                step, per_call = make(n_agents, n_envs)
-                for _ in range(10):  # warm-up
-                    step()
-                timers[make.__name__] = lambda step=step, per_call=per_call: _rate(step, per_call, seconds / rounds)
-            best = best_of(timers, rounds)
-            bare, ss_rate, our_rate = best["bare_mpe2"], best["supersuit"], best["ours"]
+            makers = {f.__name__: partial(f, n_agents, n_envs) for f in (bare_mpe2, supersuit, ours_on_mpe2_step, ours)}
+            best = timed(makers, seconds, rounds)
+            bare, ss_rate, before, our_rate = (best[name] for name in makers)
             if n_agents == 3:
                 overheads.append(bare / our_rate - 1)
             rows.append(
-                f"| {n_agents} | {n_envs} | {bare:,.0f} | {ss_rate:,.0f} | {our_rate:,.0f} "
+                f"| {n_agents} | {n_envs} | {bare:,.0f} | {ss_rate:,.0f} | {before:,.0f} | {our_rate:,.0f} "
                 f"| {ss_rate / bare:.2f} | {our_rate / bare:.2f} |"
             )
             print(rows[-1], flush=True)
-    header = ["N", "n_envs", "bare MPE2", "SuperSuit", "sb3_hgat", "SuperSuit / bare", "sb3_hgat / bare"]
+    header = ["N", "n_envs", "bare MPE2", "SuperSuit", "sb3_hgat, MPE2's step", "sb3_hgat", "SuperSuit / bare"]
+    header.append("sb3_hgat / bare")
     return "\n".join(
         [
             *markdown_table(header, rows),
             "",
-            f"The layer's own overhead over the bare MPE2 loop at N = 3 (time per agent-step, graph "
-            f"observations included): {min(overheads):+.0%} to {max(overheads):+.0%}, i.e. it is faster.",
+            f"Time per agent-step of the layer against the bare MPE2 loop at N = 3 (graph observations "
+            f"included; negative is faster): {min(overheads):+.0%} to {max(overheads):+.0%}.",
         ]
     )
+
+
+TASK_SIZES = (("navigation", 3), ("line", 5), ("polygon", 4), ("pursuit", 4), ("navigation", 7), ("navigation", 15))
+
+
+def task_table(seconds: float, rounds: int = 3, n_envs: int = 8) -> str:
+    """Every task's VecEnv at the training runs' 8 games: MPE2's step against the array physics."""
+    rows = []
+    for task, n_agents in TASK_SIZES:
+        makers = {f.__name__: partial(f, n_agents, n_envs, task) for f in (ours_on_mpe2_step, ours)}
+        best = timed(makers, seconds, rounds)
+        before, after = best["ours_on_mpe2_step"], best["ours"]
+        rows.append(f"| {task} | {n_agents} | {before:,.0f} | {after:,.0f} | {after / before:.1f} |")
+        print(rows[-1], flush=True)
+    header = ["task", "N", "MPE2's world step and rewards", "sb3_hgat.physics", "speed-up"]
+    return "\n".join(markdown_table(header, rows))
 
 
 def gradient_steps_per_second(model, steps: int, batch_size: int) -> float:
@@ -279,6 +317,7 @@ rows, HGAT 128-dim, 4 heads, 3 hops, shared encoder, central critic), operators 
 
 
 def write_env(seconds: float) -> None:
+    tasks = task_table(seconds)
     table = env_table(seconds)
     text = f"""# Env throughput: agent-steps per second on navigation (simple_spread_v3)
 
@@ -286,8 +325,16 @@ Machine: {machine()}; one thread. Command: `python -m benchmarks.throughput env 
 Random continuous actions; games reset at the end of each 25-step episode. Each cell times the
 three in turn, three rounds of {seconds / 3:.1f} s each, and keeps each one's best rate. Ratios > 1 are faster
 than a bare MPE2 loop (`parallel_env.step` per game, MPE2's own observations, no SB3 bookkeeping).
-sb3_hgat builds graph observations, checks success and fills SB3's infos, but steps MPE2's world
-directly instead of going through PettingZoo's AEC-to-parallel conversion.
+sb3_hgat builds graph observations, checks success and fills SB3's infos, and steps the world
+with `sb3_hgat.physics` (MPE2's `World.step` as array arithmetic over the entities, the same state
+to the last bit, tested) instead of going through PettingZoo's AEC-to-parallel conversion;
+"sb3_hgat, MPE2's step" is the same layer on MPE2's own `World.step` and scenario rewards.
+
+Every task at 8 games, agent-steps per second (random actions in the task's action space):
+
+{tasks}
+
+Navigation by team size and number of games:
 
 {table}
 """

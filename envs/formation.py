@@ -38,9 +38,18 @@ class _FormationEnv(MPEGraphEnv):
     def slots(self) -> np.ndarray:
         raise NotImplementedError
 
+    def update_task_state(self) -> None:
+        """Each agent's distance to its slot under the Hungarian assignment, which the success
+        rule and MPE2's reward both read."""
+        self.slot_distances = assigned_slot_distances(self.pos[: self.n_agents], self.slots())
+
     def success_distance(self) -> float:
         """The farthest agent's distance to its slot (under the Hungarian assignment)."""
-        return float(assigned_slot_distances(self.pos[: self.n_agents], self.slots()).max())
+        return float(self.slot_distances.max())
+
+    def rewards(self) -> np.ndarray:
+        """MPE2's shared reward (its scenario's ``global_reward``), from the assignment computed once."""
+        return np.full(self.n_agents, -np.mean(np.clip(self.slot_distances, 0, 2)))
 
     def is_success(self) -> bool:
         return self.success_distance() < SLOT_RADIUS
@@ -64,6 +73,6 @@ class PolygonEnv(_FormationEnv):
         centre = self.pos[self.n_agents]
         rel = self.pos[: self.n_agents] - centre
         theta_min = np.mod(np.arctan2(rel[:, 1], rel[:, 0]), 2 * np.pi).min()
-        angles = theta_min + 2 * np.pi * np.arange(self.n_agents) / self.n_agents
+        angles = theta_min + np.arange(self.n_agents) * (2 * np.pi / self.n_agents)  # as MPE2 places them
         radius = self.raw.scenario.TARGET_RADIUS
         return centre + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)

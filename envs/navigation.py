@@ -41,6 +41,10 @@ class NavigationEnv(MPEGraphEnv):
         super().__init__(raw, groups=groups, max_cycles=max_cycles, render_mode=render_mode, **kwargs)
         self.metadata = {**self.metadata, "name": "navigation"}
         self.n_agents = n_agents
+        agents = self.world.agents
+        sizes = np.array([a.size for a in agents])
+        self._touch = sizes[:, None] + sizes[None, :]  # MPE2's collision distance of each pair
+        self._collides = np.array([a.collide for a in agents])
 
     def success_distance(self) -> float:
         """The least covered landmark's distance to its nearest agent."""
@@ -52,10 +56,23 @@ class NavigationEnv(MPEGraphEnv):
     def is_success(self) -> bool:
         return self.success_distance() < COVER_RADIUS
 
-    def rewards(self) -> list[float]:
-        rewards = super().rewards()
+    def rewards(self) -> np.ndarray:
+        """MPE2's simple_spread reward as array arithmetic (its scenario's loops over agent pairs
+        and landmarks cost more than the physics), plus the success bonus."""
+        n, scenario = self.n_agents, self.raw.scenario
+        agents, landmarks = self.pos[:n], self.pos[n:]
+        nearest = np.sqrt(np.square(agents[None] - landmarks[:, None]).sum(-1)).min(axis=1)  # (L,)
+        shared = -np.cumsum(nearest)[-1]  # summed in landmark order, as MPE2 does
+        stage = scenario.CURRICULUM_STAGES[scenario.curriculum_stage]
+        own = np.zeros(n)
+        if not scenario.curriculum or stage["collision_penalty"]:
+            gap = np.sqrt(np.square(agents[:, None] - agents[None]).sum(-1))
+            touching = (gap < self._touch) & ~np.eye(n, dtype=bool)
+            own = -touching.sum(axis=1).astype(np.float64) * self._collides
+        ratio = self.raw.local_ratio
+        rewards = own if ratio is None else shared * (1 - ratio) + own * ratio
         if self.success_bonus and self.is_success():  # the episode ends here
-            return [reward + self.success_bonus for reward in rewards]
+            rewards = rewards + self.success_bonus
         return rewards
 
 

@@ -17,6 +17,7 @@ from pettingzoo import ParallelEnv
 
 from sb3_hgat.graph_obs import GraphObservation
 from sb3_hgat.layout import GraphBox
+from sb3_hgat.physics import WorldArrays, unsupported
 
 
 def force_to_action(force: np.ndarray) -> np.ndarray:
@@ -112,6 +113,8 @@ class MPEGraphEnv(ParallelEnv):
             self.action_spaces = {name: raw.action_space(name) for name in self.possible_agents}
         self.steps = 0
         self.pos = self.vel = np.zeros((len(self.world.entities), 2))
+        # MPE2's physics as array arithmetic where it covers the world, else MPE2's own step
+        self.physics = None if unsupported(raw) else WorldArrays(self.world)
 
     def _make_builders(self, observation_kwargs: dict[str, Any]) -> list[GraphObservation]:
         """One builder per set of agents that belong to the same groups."""
@@ -142,8 +145,11 @@ class MPEGraphEnv(ParallelEnv):
         return np.clip(action, 0.0, 1.0)
 
     def _read_state(self) -> None:
-        self.pos = np.array([e.state.p_pos for e in self.world.entities])
-        self.vel = np.array([e.state.p_vel for e in self.world.entities])
+        if self.physics is None:
+            self.pos = np.array([e.state.p_pos for e in self.world.entities])
+            self.vel = np.array([e.state.p_vel for e in self.world.entities])
+        else:
+            self.pos, self.vel = self.physics.pos.copy(), self.physics.vel.copy()
         self.update_task_state()
 
     def update_task_state(self) -> None:
@@ -175,11 +181,19 @@ class MPEGraphEnv(ParallelEnv):
         return None
 
     def rewards(self) -> Sequence[float]:
-        """Per-agent rewards for the step just taken, in ``possible_agents`` order."""
-        return [self.raw.rewards[name] for name in self.possible_agents]
+        """Per-agent rewards for the step just taken, in ``possible_agents`` order: MPE2's."""
+        if self.physics is None:  # MPE2's own step has computed them
+            return [self.raw.rewards[name] for name in self.possible_agents]
+        raw, world = self.raw, self.world
+        if raw.local_ratio is None:
+            return [float(raw.scenario.reward(agent, world)) for agent in world.agents]
+        shared = float(raw.scenario.global_reward(world)) * (1 - raw.local_ratio)
+        return [shared + float(raw.scenario.reward(agent, world)) * raw.local_ratio for agent in world.agents]
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         self.raw.reset(seed=seed, options=options)
+        if self.physics is not None:
+            self.physics.refresh()  # a scenario's reset may change entity properties
         self.agents = self.possible_agents[:]
         self.steps = 0
         self._read_state()
@@ -189,9 +203,12 @@ class MPEGraphEnv(ParallelEnv):
         if not self.agents:
             raise RuntimeError("step() called on a finished episode; call reset() first")
         raw = self.raw
-        for i, name in enumerate(self.possible_agents):
-            raw.current_actions[i] = self._to_mpe(actions[name])
-        raw._execute_world_step()
+        if self.physics is None:
+            for i, name in enumerate(self.possible_agents):
+                raw.current_actions[i] = self._to_mpe(actions[name])
+            raw._execute_world_step()
+        else:
+            self.physics.step(self._to_mpe(np.stack([actions[name] for name in self.possible_agents])))
         raw.steps += 1
         self.steps += 1
         self._read_state()

@@ -285,3 +285,55 @@ def test_pursuers_observe_which_prey_are_caught():
     assert flags(env._observations()).tolist() == [0, 1]  # another pursuer sees it caught
     observations, _ = env.reset(seed=0)
     assert flags(observations).tolist() == [0, 0]  # a new episode: nothing caught
+
+
+@pytest.mark.parametrize(
+    "task, n_agents, kwargs",
+    [
+        ("navigation", 3, {}),
+        ("navigation", 15, {"action": "force"}),
+        ("line", 5, {}),
+        ("polygon", 4, {"action": "force"}),
+        ("pursuit", 4, {}),
+    ],
+)
+def test_the_array_physics_steps_as_mpe2s_world_and_rewards_as_its_scenario(monkeypatch, task, n_agents, kwargs):
+    fast = make_env(task, n_agents, **kwargs)
+    monkeypatch.setattr("sb3_hgat.mpe.unsupported", lambda raw: "the reference: MPE2's own step")
+    reference = make_env(task, n_agents, **kwargs)
+    assert fast.physics is not None and reference.physics is None
+    rng = np.random.default_rng(0)
+    space = fast.action_space(fast.possible_agents[0])
+    for episode in range(4):
+        fast.reset(seed=episode), reference.reset(seed=episode)
+        while fast.agents:
+            actions = {a: rng.uniform(space.low, space.high).astype(np.float32) for a in fast.possible_agents}
+            obs, rewards, terminated, truncated, _ = fast.step(actions)
+            expected_obs, expected_rewards, expected_terminated, expected_truncated, _ = reference.step(actions)
+            # the same state to the last bit, so a run is the run MPE2's step would give
+            np.testing.assert_array_equal(fast.pos, reference.pos)
+            np.testing.assert_array_equal(fast.vel, reference.vel)
+            for name in fast.possible_agents:
+                np.testing.assert_array_equal(obs[name], expected_obs[name])
+            assert (terminated, truncated) == (expected_terminated, expected_truncated)
+            if task == "pursuit":  # its own reward, on the state
+                assert rewards == expected_rewards
+            else:  # MPE2's scenario reward, as its own step computed it
+                mpe2_rewards = [reference.raw.rewards[name] for name in reference.possible_agents]
+                np.testing.assert_allclose(list(rewards.values()), mpe2_rewards, rtol=0, atol=1e-12)
+
+
+def test_worlds_the_array_physics_does_not_cover_step_through_mpe2():
+    from mpe2 import simple_reference_v3
+
+    from sb3_hgat.physics import unsupported
+
+    env = MPEGraphEnv(simple_reference_v3.parallel_env(continuous_actions=True))
+    assert env.physics is None and "communicates" in unsupported(env.raw)
+    reference = simple_reference_v3.parallel_env(continuous_actions=True)
+    env.reset(seed=1), reference.reset(seed=1)
+    for _ in range(5):
+        actions = {a: env.action_space(a).sample() for a in env.possible_agents}
+        _, rewards, *_ = env.step(actions)
+        _, expected, *_ = reference.step(actions)
+        assert rewards == pytest.approx(expected)
