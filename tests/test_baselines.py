@@ -67,17 +67,37 @@ def test_the_gate_reads_every_pair_as_its_mlp_on_the_concatenated_codes():
 def test_the_hard_gate_is_zero_or_one_and_its_gradients_flow(monkeypatch):
     torch.manual_seed(0)
     attention = TwoStageAttention(8, 2)
-    gates, gumbel_softmax = [], torch.nn.functional.gumbel_softmax
+    gates, hard_gate = [], attention.hard_gate
 
-    def recorded(*args, **kwargs):
-        gates.append(gumbel_softmax(*args, **kwargs))
+    def recorded(logits):
+        gates.append(hard_gate(logits))
         return gates[-1]
 
-    monkeypatch.setattr(torch.nn.functional, "gumbel_softmax", recorded)
+    monkeypatch.setattr(attention, "hard_gate", recorded)
     attention(torch.randn(1, 16, 4, 8)).sum().backward()
     assert set(gates[0].unique().tolist()) == {0.0, 1.0}  # hard in the forward pass ...
     first_layer = attention.gate[0].weight.grad
     assert first_layer is not None and first_layer.abs().sum() > 0  # ... and trained through it
+
+
+def test_the_hard_gate_keeps_a_pair_as_often_as_torchs_gumbel_softmax_and_has_its_gradient():
+    torch.manual_seed(0)
+    attention = TwoStageAttention(8, 2, temperature=0.7)
+    logits = torch.tensor([[0.0, 1.0], [0.5, -1.0], [0.0, 0.0]]).repeat(40_000, 1, 1)  # (draws, pairs, 2)
+    ours = attention.hard_gate(logits).mean(0)
+    torchs = torch.nn.functional.gumbel_softmax(logits, tau=0.7, hard=True)[..., 1].mean(0)
+    keep = torch.sigmoid(logits[0, :, 1] - logits[0, :, 0])  # P(l_1 + g_1 > l_0 + g_0)
+    torch.testing.assert_close(ours, keep, atol=0.01, rtol=0)
+    torch.testing.assert_close(torchs, keep, atol=0.01, rtol=0)
+    # the straight-through gradient is the soft sample's: d soft / d l_1 = soft (1 - soft) / tau
+    margin = torch.zeros(1, 2, requires_grad=True)
+    torch.manual_seed(1)
+    attention.hard_gate(margin).sum().backward()
+    torch.manual_seed(1)
+    uniform = torch.rand(1)
+    soft = torch.sigmoid((torch.log(uniform) - torch.log1p(-uniform)) / 0.7)
+    torch.testing.assert_close(margin.grad[0, 1], (soft * (1 - soft) / 0.7)[0])
+    torch.testing.assert_close(margin.grad[0, 0], -(soft * (1 - soft) / 0.7)[0])
 
 
 def test_dgns_features_do_not_depend_on_entity_order():
