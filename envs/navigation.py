@@ -46,12 +46,15 @@ class NavigationEnv(MPEGraphEnv):
         self._touch = sizes[:, None] + sizes[None, :]  # MPE2's collision distance of each pair
         self._collides = np.array([a.collide for a in agents])
 
-    def success_distance(self) -> float:
-        """The least covered landmark's distance to its nearest agent."""
+    def update_task_state(self) -> None:
+        """Each landmark's distance to its nearest agent, which the success rule and the reward read."""
         n = self.n_agents
         agents, landmarks = self.pos[:n], self.pos[n:]
-        dist = np.linalg.norm(landmarks[:, None, :] - agents[None, :, :], axis=-1)  # (L, A)
-        return float(dist.min(axis=1).max())
+        self.nearest = np.sqrt(np.square(agents[None] - landmarks[:, None]).sum(-1)).min(axis=1)  # (L,)
+
+    def success_distance(self) -> float:
+        """The least covered landmark's distance to its nearest agent."""
+        return float(self.nearest.max())
 
     def is_success(self) -> bool:
         return self.success_distance() < COVER_RADIUS
@@ -60,9 +63,8 @@ class NavigationEnv(MPEGraphEnv):
         """MPE2's simple_spread reward as array arithmetic (its scenario's loops over agent pairs
         and landmarks cost more than the physics), plus the success bonus."""
         n, scenario = self.n_agents, self.raw.scenario
-        agents, landmarks = self.pos[:n], self.pos[n:]
-        nearest = np.sqrt(np.square(agents[None] - landmarks[:, None]).sum(-1)).min(axis=1)  # (L,)
-        shared = -np.cumsum(nearest)[-1]  # summed in landmark order, as MPE2 does
+        agents = self.pos[:n]
+        shared = -np.cumsum(self.nearest)[-1]  # summed in landmark order, as MPE2 does
         stage = scenario.CURRICULUM_STAGES[scenario.curriculum_stage]
         own = np.zeros(n)
         if not scenario.curriculum or stage["collision_penalty"]:

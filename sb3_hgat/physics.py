@@ -39,6 +39,13 @@ def unsupported(raw: Any) -> str | None:
     return None
 
 
+def as_slice(indices: np.ndarray) -> slice | np.ndarray:
+    """``indices`` as a slice where they are a contiguous run (views instead of copies), else as they are."""
+    if len(indices) and (indices == np.arange(indices[0], indices[0] + len(indices))).all():
+        return slice(int(indices[0]), int(indices[0]) + len(indices))
+    return indices
+
+
 class RowState(AgentState):
     """An entity's state whose position and velocity are rows of :class:`WorldArrays`' arrays:
     reading gives the row (a view), assigning writes into it, so MPE2's scenarios (reset, rewards,
@@ -91,19 +98,21 @@ class WorldArrays:
         if len(entities) != len(self.pos):
             raise RuntimeError(f"the world has {len(entities)} entities, not the {len(self.pos)} it was built with")
         n_agents = len(world.agents)
-        self.movable = np.array([e.movable for e in entities])
+        movable = np.array([e.movable for e in entities])
         collide = np.array([e.collide for e in entities])
         sizes = np.array([e.size for e in entities], dtype=np.float64)
-        self.mass = np.array([e.mass for e in entities], dtype=np.float64)[:, None]
-        self.max_speed = np.array([np.inf if e.max_speed is None else e.max_speed for e in entities])
+        self.moving = as_slice(np.flatnonzero(movable))
+        self.mass = np.array([e.mass for e in entities], dtype=np.float64)[self.moving, None]
+        self.max_speed = np.array([np.inf if e.max_speed is None else e.max_speed for e in entities])[self.moving]
+        self.pushed = as_slice(np.flatnonzero(movable[:n_agents]))  # agents whose action is a force
         self.sensitivity = np.array(
             [DEFAULT_SENSITIVITY if a.accel is None else a.accel for a in world.agents], dtype=np.float64
-        )[:, None]
-        self.pushed = np.flatnonzero(self.movable[:n_agents])  # agents whose action is a force
-        # pairs (a, b) in contact by MPE2's rule: both collide, a != b, and only a movable a is pushed
-        self.contact = collide[:, None] & collide[None, :] & ~np.eye(len(entities), dtype=bool)
-        self.contact &= self.movable[:, None]
-        self.dist_min = sizes[:, None] + sizes[None, :]
+        )[self.pushed, None]
+        # pairs (a, b) in contact by MPE2's rule: both collide, a != b, and a is movable; in the
+        # row-major order of (a, b), which is the order MPE2 adds up each entity's forces in
+        contact = collide[:, None] & collide[None, :] & ~np.eye(len(entities), dtype=bool) & movable[:, None]
+        self.pairs = np.nonzero(contact)
+        self.dist_min = (sizes[:, None] + sizes[None, :])[self.pairs]
         silence = np.zeros(world.dim_c)
         for agent in world.agents:
             agent.state.c = silence
@@ -112,25 +121,23 @@ class WorldArrays:
         """One ``World.step`` with MPE2's continuous movement actions ``(agents, 5)`` [no-op, -x,
         +x, -y, +y] of every agent, in ``world.agents`` order."""
         world = self.world
-        n_entities = len(self.pos)
+        force = np.zeros_like(self.pos)
         # MPE2's _set_action: u = (+x - -x, +y - -y) * sensitivity (the subtraction in the action's dtype)
-        push = (actions[self.pushed][:, [2, 4]] - actions[self.pushed][:, [1, 3]]).astype(np.float64)
-        force = np.zeros((n_entities + 1, n_entities, 2))  # row 0: the action force; row 1 + b: b's push on a
-        force[0, self.pushed] = push * self.sensitivity[self.pushed]
-        delta = self.pos[:, None, :] - self.pos[None, :, :]  # (a, b, 2): a - b
+        acting = actions[self.pushed]
+        force[self.pushed] = (acting[:, 2:5:2] - acting[:, 1:4:2]).astype(np.float64) * self.sensitivity
+        # soft contact of every colliding pair, pushing a away from b (MPE2's get_collision_force)
+        a, b = self.pairs
+        delta = self.pos[a] - self.pos[b]
         dist = np.sqrt(np.square(delta).sum(-1))
-        dist[~self.contact] = 1.0  # no force there; keeps the division finite
         k = world.contact_margin
         penetration = np.logaddexp(0, -(dist - self.dist_min) / k) * k
-        contact = world.contact_force * delta / dist[..., None] * penetration[..., None]
-        force[1:] = np.where(self.contact[..., None], contact, 0.0).transpose(1, 0, 2)
-        # summed over b in entity order, onto the action force: MPE2's accumulation order
-        total = np.add.reduce(force, axis=0)
-        moving = self.movable
+        np.add.at(force, a, world.contact_force * delta / dist[:, None] * penetration[:, None])  # in pair order
+        # MPE2's integrate_state
+        moving = self.moving
         self.pos[moving] += self.vel[moving] * world.dt
         vel = self.vel[moving] * (1 - world.damping)
-        vel += (total[moving] / self.mass[moving]) * world.dt
+        vel += (force[moving] / self.mass) * world.dt
         speed = np.sqrt(np.square(vel[:, 0]) + np.square(vel[:, 1]))
-        fast = speed > self.max_speed[moving]
-        vel[fast] = vel[fast] / speed[fast, None] * self.max_speed[moving][fast, None]
+        fast = speed > self.max_speed
+        vel[fast] = vel[fast] / speed[fast, None] * self.max_speed[fast, None]
         self.vel[moving] = vel
