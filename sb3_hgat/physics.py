@@ -96,7 +96,10 @@ class WorldArrays:
         world = self.world
         entities = world.entities
         if len(entities) != len(self.pos):
-            raise RuntimeError(f"the world has {len(entities)} entities, not the {len(self.pos)} it was built with")
+            raise RuntimeError(
+                f"the world has {len(entities)} entities after its reset, not the {len(self.pos)} it was built "
+                "with: an MPEGraphEnv needs the same entities in every episode (its observation layout is fixed)"
+            )
         n_agents = len(world.agents)
         movable = np.array([e.movable for e in entities])
         collide = np.array([e.collide for e in entities])
