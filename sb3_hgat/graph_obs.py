@@ -130,13 +130,15 @@ class GraphObservation:
         out[:, 2:4] = vel[self.observers]
         for group, f0, m0, _ in self._slices:
             index, rel, visible = self._visible(group.name, pos, own_pos)
+            hideable = self.radius is not None or self._k[group.name] is not None  # else the mask is all ones
             features = out[:, f0:m0].reshape(n, group.max_entities, group.n_features)
             shown = index.shape[1]
-            features[:, :shown, :2] = rel * visible[..., None]
-            features[:, :shown, 2:4] = vel[index] * visible[..., None]
+            features[:, :shown, :2] = rel * visible[..., None] if hideable else rel
+            features[:, :shown, 2:4] = vel[index] * visible[..., None] if hideable else vel[index]
             if group.n_features > ENTITY_FEATURES:
                 if extra is None or group.name not in extra:
                     raise ValueError(f"group {group.name!r} has task features: pass them as extra[{group.name!r}]")
-                features[:, :shown, ENTITY_FEATURES:] = extra[group.name][index] * visible[..., None]
+                task = extra[group.name][index]
+                features[:, :shown, ENTITY_FEATURES:] = task * visible[..., None] if hideable else task
             out[:, m0 : m0 + shown] = visible
         return out
