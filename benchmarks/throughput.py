@@ -322,8 +322,8 @@ def write_env(seconds: float) -> None:
     text = f"""# Env throughput: agent-steps per second on navigation (simple_spread_v3)
 
 Machine: {machine()}; one thread. Command: `python -m benchmarks.throughput env --seconds {seconds}`.
-Random continuous actions; games reset at the end of each 25-step episode. Each cell times the
-three in turn, three rounds of {seconds / 3:.1f} s each, and keeps each one's best rate. Ratios > 1 are faster
+Random continuous actions; games reset at the end of each 25-step episode. Each cell times them
+in turn, three rounds of {seconds / 3:.1f} s each, and keeps each one's best rate. Ratios > 1 are faster
 than a bare MPE2 loop (`parallel_env.step` per game, MPE2's own observations, no SB3 bookkeeping).
 sb3_hgat builds graph observations, checks success and fills SB3's infos, and steps the world
 with `sb3_hgat.physics` (MPE2's `World.step` as array arithmetic over the entities, the same state
