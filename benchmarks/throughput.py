@@ -132,8 +132,10 @@ def env_table(seconds: float, rounds: int = 3) -> str:
                 f"| {ss_rate / bare:.2f} | {our_rate / bare:.2f} |"
             )
             print(rows[-1], flush=True)
-    header = ["N", "n_envs", "bare MPE2", "SuperSuit", "sb3_hgat, MPE2's step", "sb3_hgat", "SuperSuit / bare"]
-    header.append("sb3_hgat / bare")
+    header = [
+        *("N", "n_envs", "bare MPE2", "SuperSuit", "sb3_hgat, MPE2's step", "sb3_hgat"),
+        *("SuperSuit / bare", "sb3_hgat / bare"),
+    ]
     return "\n".join(
         [
             *markdown_table(header, rows),
@@ -319,7 +321,7 @@ rows, HGAT 128-dim, 4 heads, 3 hops, shared encoder, central critic), operators 
 def write_env(seconds: float) -> None:
     tasks = task_table(seconds)
     table = env_table(seconds)
-    text = f"""# Env throughput: agent-steps per second on navigation (simple_spread_v3)
+    text = f"""# Env throughput: agent-steps per second of the VecEnv, on every task and by team size
 
 Machine: {machine()}; one thread. Command: `python -m benchmarks.throughput env --seconds {seconds}`.
 Random continuous actions; games reset at the end of each 25-step episode. Each cell times them
