@@ -25,7 +25,7 @@ from stable_baselines3.common.utils import polyak_update
 
 from sb3_hgat.buffers import MultiAgentReplayBuffer
 from sb3_hgat.policies import HGATPolicy
-from sb3_hgat.team import TeamAlgorithm, as_team_vec_env
+from sb3_hgat.team import TeamAlgorithm, as_team_vec_env, soft_update
 
 
 class HGATSAC(TeamAlgorithm, SAC):
@@ -224,7 +224,7 @@ class HGATSAC(TeamAlgorithm, SAC):
             self.policy.update_actor_average()
 
             if gradient_step % self.target_update_interval == 0:
-                polyak_update(*self.policy.target_parameters(), self.tau)
+                soft_update(*self.policy.target_parameters(), self.tau)
                 polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
 
         # one device-to-host copy per call, none per gradient step (it would stall a GPU)

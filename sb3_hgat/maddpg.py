@@ -21,13 +21,12 @@ from stable_baselines3 import TD3
 from stable_baselines3.common.noise import ActionNoise, NormalActionNoise, VectorizedActionNoise
 from stable_baselines3.common.policies import BaseModel, BasePolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, create_mlp
-from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.common.vec_env import VecEnv
 from stable_baselines3.td3.policies import TD3Policy
 from torch import nn
 from torch.nn import functional as F
 
-from sb3_hgat.team import TeamAlgorithm
+from sb3_hgat.team import TeamAlgorithm, soft_update
 
 
 def own_first(team: torch.Tensor) -> torch.Tensor:
@@ -207,8 +206,8 @@ class MADDPG(TeamAlgorithm, TD3):
                 self.actor.optimizer.zero_grad()
                 actor_loss.backward()
                 self.actor.optimizer.step()
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-                polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+                soft_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+                soft_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
 
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/critic_loss", torch.stack(critic_losses).mean().item())

@@ -38,13 +38,13 @@ from gymnasium import spaces
 from stable_baselines3.common.policies import BaseModel
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
-from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN, Actor, SACPolicy
 from torch import nn
 from torch.distributions import Normal
 
 from sb3_hgat.extractors import HGATExtractor
 from sb3_hgat.hgat import masked_attention
+from sb3_hgat.team import soft_update
 
 CRITICS = ("central", "two_stage", "local")
 
@@ -472,7 +472,7 @@ class HGATPolicy(SACPolicy):
         pairs = vars(self).get("_average_pairs")
         if pairs is None:
             pairs = self._average_pairs = (list(self.actor.parameters()), list(self.actor_average.parameters()))
-        polyak_update(*pairs, self.actor_averaging)
+        soft_update(*pairs, self.actor_averaging)
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> torch.Tensor:
         actor = self.actor_average if deterministic and self.actor_average is not None else self.actor

@@ -200,6 +200,22 @@ def test_transfer_from_3_to_5_agents_keeps_every_weight(tmp_path):
         HGATSAC.load(tmp_path / "nav3", env=make_vec_env("pursuit", 3, n_envs=1))
 
 
+def test_soft_update_moves_targets_as_sb3s_polyak_update_and_refuses_unpaired_lists():
+    from stable_baselines3.common.utils import polyak_update
+
+    from sb3_hgat.team import soft_update
+
+    params = [torch.randn(5, 3, requires_grad=True), torch.randn(7)]
+    targets = [torch.randn(5, 3, requires_grad=True), torch.randn(7)]
+    reference = [t.detach().clone() for t in targets]
+    polyak_update(params, reference, 0.005)
+    soft_update(params, targets, 0.005)
+    for target, expected in zip(targets, reference):
+        torch.testing.assert_close(target.detach(), expected, rtol=1e-6, atol=1e-7)  # float32 rounding
+    with pytest.raises(ValueError, match="2 parameters for 1 targets"):
+        soft_update(params, targets[:1], 0.005)
+
+
 @pytest.mark.parametrize("shared", [True, False])
 def test_the_averaged_actor_tracks_the_actor_by_polyak_and_gives_the_deterministic_actions(shared):
     env = make_vec_env("navigation", 3, n_envs=2, seed=0)
