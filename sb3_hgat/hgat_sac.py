@@ -225,6 +225,7 @@ class HGATSAC(TeamAlgorithm, SAC):
 
             if gradient_step % self.target_update_interval == 0:
                 soft_update(*self.policy.target_parameters(), self.tau)
+                # SB3's copy for batch-norm statistics: their integer counters are no input for lerp
                 polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
 
         # one device-to-host copy per call, none per gradient step (it would stall a GPU)
