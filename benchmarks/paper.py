@@ -175,34 +175,49 @@ def learned_part(settings: dict[str, Any]) -> dict[str, Any]:
     return {key: value for key, value in settings.items() if key not in RUN_KEEPING}
 
 
+def run_settings(folder: Path) -> dict[str, Any]:
+    """What a run learned with (its ``hyperparams.yaml`` less how it was kept); runs from before
+    the algo setting existed were HGATSAC's."""
+    return learned_part({"algo": "hgatsac", **yaml.safe_load((folder / "hyperparams.yaml").read_text())})
+
+
+def laptop_cell_settings(task: str, n_agents: int, seed: int) -> dict[str, Any]:
+    """HGATSAC's laptop cell settings as a run's ``hyperparams.yaml`` holds them (through YAML)."""
+    return learned_part(yaml.safe_load(yaml.safe_dump(cell_config("hgatsac", task, n_agents, seed, "laptop"))))
+
+
 def adopt_main_jobs(results: Path, runs: Path = Path("runs")) -> list[str]:
     """File the runs of ``benchmarks.main_job`` as the laptop grid's HGATSAC cells where they are
-    the same runs: their settings (``hyperparams.yaml``) are the cell's. A run on another recipe
-    or budget (a ``--hyperparams`` file) is not adopted, and a cell adopted from it before is removed,
-    as is a cell whose run folder is here but holds no finished run (being run again). A cell whose
-    run folder is not here at all stays: the folder is on the machine that trained it."""
-    adopted = []
+    the same runs: their settings (``hyperparams.yaml``) are the cell's; the cell keeps them.
+
+    A cell is a record of the run it was adopted from, so it is removed only when it is stale: its
+    settings are no longer the cell's (the recipe or the budget changed). Its run folder holding
+    another run now (another budget, or the same being run again) leaves it as it is; a finished
+    run with the cell's settings replaces it. Cells adopted before the settings were kept are
+    judged by their run folder's settings where that holds a finished run."""
     for cell_file in sorted((results / "paper_runs" / "laptop").glob("hgatsac-*.json")):
-        source = json.loads(cell_file.read_text()).get("adopted_from")
-        if source is not None and Path(source).is_dir() and not (Path(source) / "wall_clock.json").is_file():
+        cell = json.loads(cell_file.read_text())
+        source = cell.get("adopted_from")
+        if source is None:
+            continue
+        settings = cell.get("settings")
+        if settings is None and (Path(source) / "wall_clock.json").is_file():
+            settings = run_settings(Path(source))
+        if settings is not None and settings != laptop_cell_settings(cell["task"], cell["n_agents"], cell["seed"]):
             cell_file.unlink()
+    adopted = []
     for finished in sorted(runs.glob("main_job_*/seed*/wall_clock.json")):
         folder = finished.parent
         result = json.loads((folder / "evaluation.json").read_text())
         seed = int(folder.name.removeprefix("seed"))
-        name = run_name("hgatsac", result["task"], result["n_agents"], seed)
-        path = results / "paper_runs" / "laptop" / f"{name}.json"
-        # runs from before the algo setting existed were HGATSAC's
-        settings = {"algo": "hgatsac", **yaml.safe_load((folder / "hyperparams.yaml").read_text())}
-        cell = yaml.safe_load(
-            yaml.safe_dump(cell_config("hgatsac", result["task"], result["n_agents"], seed, "laptop"))
-        )
-        if learned_part(settings) != learned_part(cell):
-            if path.is_file() and json.loads(path.read_text()).get("adopted_from") == str(folder):
-                path.unlink()
+        settings = run_settings(folder)
+        if settings != laptop_cell_settings(result["task"], result["n_agents"], seed):
             continue
         minutes, cpus = written_wall_clock(folder)
-        result.update(algo="hgatsac", seed=seed, budget="laptop", minutes=minutes, cpus=cpus, adopted_from=str(folder))
+        result.update(algo="hgatsac", seed=seed, budget="laptop", minutes=minutes, cpus=cpus)
+        result.update(adopted_from=str(folder), settings=settings)
+        name = run_name("hgatsac", result["task"], result["n_agents"], seed)
+        path = results / "paper_runs" / "laptop" / f"{name}.json"
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(result, indent=2))
         adopted.append(name)
@@ -221,9 +236,8 @@ def adopt_curriculum_stages(runs: Path = Path("runs")) -> list[str]:
     for finished in sorted(runs.glob("main_job_*/seed*/wall_clock.json")):
         folder = finished.parent
         seed = int(folder.name.removeprefix("seed"))
-        settings = {"algo": "hgatsac", **yaml.safe_load((folder / "hyperparams.yaml").read_text())}
-        stage_settings = yaml.safe_load(yaml.safe_dump(curriculum_stage_config(seed, "laptop")))
-        if learned_part(settings) != learned_part(stage_settings):
+        stage_settings = learned_part(yaml.safe_load(yaml.safe_dump(curriculum_stage_config(seed, "laptop"))))
+        if run_settings(folder) != stage_settings:
             continue
         name = job_name(("hgatsac", "line", 10, seed, "laptop", "curriculum"))
         stage = runs / "paper" / "laptop" / name / f"stage-{CURRICULUM_FIRST}"

@@ -152,7 +152,7 @@ def test_laptop_and_paper_budgets_give_every_team_size_the_same_episodes():
 def test_main_job_runs_become_laptop_cells_only_when_their_settings_are_the_cells(tmp_path):
     import yaml
 
-    from benchmarks.paper import adopt_main_jobs, cell_config
+    from benchmarks.paper import adopt_main_jobs, cell_config, laptop_cell_settings
 
     def finished_run(folder, task, n_agents, settings):
         folder.mkdir(parents=True)
@@ -160,22 +160,48 @@ def test_main_job_runs_become_laptop_cells_only_when_their_settings_are_the_cell
         (folder / "evaluation.json").write_text(json.dumps({"task": task, "n_agents": n_agents, "success_rate": 0.5}))
         (folder / "wall_clock.json").write_text(json.dumps({"command_seconds": 60.0}))
 
+    def adopted_cell(name, folder, task, n_agents, seed, **extra):
+        path = cells / f"{name}.json"
+        record = {"task": task, "n_agents": n_agents, "seed": seed, "adopted_from": str(folder), **extra}
+        path.write_text(json.dumps(record))
+        return path
+
+    runs = tmp_path / "runs"
     recipe = {**cell_config("hgatsac", "navigation", 3, 0, "laptop"), "save_replay_buffer": True}
-    finished_run(tmp_path / "runs" / "main_job_navigation3" / "seed0", "navigation", 3, recipe)
+    finished_run(runs / "main_job_navigation3" / "seed0", "navigation", 3, recipe)
     longer = {**cell_config("hgatsac", "navigation", 7, 0, "laptop"), "timesteps": 1_500_000}
-    finished_run(tmp_path / "runs" / "main_job_navigation7_long" / "seed0", "navigation", 7, longer)
+    finished_run(runs / "main_job_navigation7_long" / "seed0", "navigation", 7, longer)
+    shorter = {**cell_config("hgatsac", "polygon", 4, 2, "laptop"), "timesteps": 200_000}
+    finished_run(runs / "main_job_polygon4" / "seed2", "polygon", 4, shorter)
     cells = tmp_path / "results" / "paper_runs" / "laptop"
     cells.mkdir(parents=True)
-    stale = cells / "hgatsac-navigation7-seed0.json"  # adopted before the check existed
-    stale.write_text(json.dumps({"adopted_from": str(tmp_path / "runs" / "main_job_navigation7_long" / "seed0")}))
-    again = cells / "hgatsac-pursuit4-seed1.json"  # its run is being run again
-    again.write_text(json.dumps({"adopted_from": str(tmp_path / "runs" / "main_job_pursuit4" / "seed1")}))
-    (tmp_path / "runs" / "main_job_pursuit4" / "seed1").mkdir(parents=True)
-    elsewhere = cells / "hgatsac-line5-seed0.json"  # its run folder stayed on the machine that trained it
-    elsewhere.write_text(json.dumps({"adopted_from": str(tmp_path / "runs" / "main_job_line5" / "seed0")}))
-    assert adopt_main_jobs(tmp_path / "results", tmp_path / "runs") == ["hgatsac-navigation3-seed0"]
-    assert json.loads((cells / "hgatsac-navigation3-seed0.json").read_text())["minutes"] == 1.0
-    assert not stale.exists() and not again.exists() and elsewhere.exists()
+    # adopted before cells kept their settings, from a run of another budget: stale
+    stale = adopted_cell("hgatsac-navigation7-seed0", runs / "main_job_navigation7_long" / "seed0", "navigation", 7, 0)
+    # its run is being run again: the record stays until a finished run replaces it
+    (runs / "main_job_pursuit4" / "seed1").mkdir(parents=True)
+    again = adopted_cell("hgatsac-pursuit4-seed1", runs / "main_job_pursuit4" / "seed1", "pursuit", 4, 1)
+    # its run folder stayed on the machine that trained it
+    elsewhere = adopted_cell("hgatsac-line5-seed0", runs / "main_job_line5" / "seed0", "line", 5, 0)
+    # the cell's own settings are the cell's, though its folder now holds a run of another budget
+    kept = adopted_cell(
+        "hgatsac-polygon4-seed2",
+        runs / "main_job_polygon4" / "seed2",
+        "polygon",
+        4,
+        2,
+        settings=laptop_cell_settings("polygon", 4, 2),
+    )
+    # the cell's own settings are no longer the cell's (the recipe changed since)
+    outdated_settings = {**laptop_cell_settings("line", 5, 1), "timesteps": 1}
+    outdated = adopted_cell(
+        "hgatsac-line5-seed1", runs / "main_job_line5" / "seed1", "line", 5, 1, settings=outdated_settings
+    )
+    assert adopt_main_jobs(tmp_path / "results", runs) == ["hgatsac-navigation3-seed0"]
+    adopted = json.loads((cells / "hgatsac-navigation3-seed0.json").read_text())
+    assert adopted["minutes"] == 1.0 and adopted["settings"] == laptop_cell_settings("navigation", 3, 0)
+    assert not stale.exists() and not outdated.exists()
+    assert again.exists() and elsewhere.exists() and kept.exists()
+    assert "timesteps" in adopted["settings"] and "save_replay_buffer" not in adopted["settings"]
 
 
 def test_line5_main_job_runs_become_table3_first_stages_only_when_their_settings_are_the_stages(tmp_path):
