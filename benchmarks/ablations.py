@@ -76,6 +76,13 @@ ROWS = [
         "benchmarks/ablations/lr_decay.yaml",
     ),
     (
+        "navigation N = 3",
+        "MAAC (MLP encoder, attention critic) with HGATSAC's encoder sharing: one encoder for actor and"
+        " critics, trained by the critic's loss (MAAC's own Table 1 cells, separate encoders: S% 1.3 ± 0.5)",
+        "maac_shared_navigation3",
+        "benchmarks/ablations/maac_shared_encoder.yaml",
+    ),
+    (
         "navigation N = 7",
         "1.5M agent-steps, the navigation recipe",
         "main_job_navigation7_long",
