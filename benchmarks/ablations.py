@@ -83,6 +83,13 @@ ROWS = [
         "benchmarks/ablations/maac_shared_encoder.yaml",
     ),
     (
+        "navigation N = 3",
+        "HGATSAC without the hierarchy: one level of graph attention over every entity of every group"
+        " (`GraphAttentionExtractor`), the same sizes and training",
+        "single_level_navigation3",
+        "benchmarks/ablations/single_level_attention.yaml",
+    ),
+    (
         "navigation N = 7",
         "1.5M agent-steps, the navigation recipe",
         "main_job_navigation7_long",

@@ -1,0 +1,7 @@
+# HGATSAC without the hierarchy (the paper's claim, its section 4.2): one level of graph attention
+# over every entity of every group, instead of attention within each group and then across the
+# groups; the same sizes (64-dim, 2 heads, 3 hops), the shared encoder trained by the critic's
+# loss, the navigation recipe otherwise.
+algorithm:
+  policy_kwargs:
+    extractor: gat
