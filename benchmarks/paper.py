@@ -181,9 +181,14 @@ def run_settings(folder: Path) -> dict[str, Any]:
     return learned_part({"algo": "hgatsac", **yaml.safe_load((folder / "hyperparams.yaml").read_text())})
 
 
+def as_written(config: dict[str, Any]) -> dict[str, Any]:
+    """What ``config`` learns with, as a run's ``hyperparams.yaml`` would hold it (through YAML)."""
+    return learned_part(yaml.safe_load(yaml.safe_dump(config)))
+
+
 def laptop_cell_settings(task: str, n_agents: int, seed: int) -> dict[str, Any]:
-    """HGATSAC's laptop cell settings as a run's ``hyperparams.yaml`` holds them (through YAML)."""
-    return learned_part(yaml.safe_load(yaml.safe_dump(cell_config("hgatsac", task, n_agents, seed, "laptop"))))
+    """HGATSAC's laptop cell settings, as its run would have written them."""
+    return as_written(cell_config("hgatsac", task, n_agents, seed, "laptop"))
 
 
 def adopt_main_jobs(results: Path, runs: Path = Path("runs")) -> list[str]:
@@ -236,8 +241,7 @@ def adopt_curriculum_stages(runs: Path = Path("runs")) -> list[str]:
     for finished in sorted(runs.glob("main_job_*/seed*/wall_clock.json")):
         folder = finished.parent
         seed = int(folder.name.removeprefix("seed"))
-        stage_settings = learned_part(yaml.safe_load(yaml.safe_dump(curriculum_stage_config(seed, "laptop"))))
-        if run_settings(folder) != stage_settings:
+        if run_settings(folder) != as_written(curriculum_stage_config(seed, "laptop")):
             continue
         name = job_name(("hgatsac", "line", 10, seed, "laptop", "curriculum"))
         stage = runs / "paper" / "laptop" / name / f"stage-{CURRICULUM_FIRST}"
