@@ -15,7 +15,7 @@ from sb3_hgat.cli import main as sb3_hgat_main
 from tune.cli import main
 from tune.objective import Objective
 from tune.storage import open_storage
-from tune.worker import CAP_REACHED, run_worker
+from tune.worker import CAP_REACHED, run_worker, under_cap
 
 TINY_BASE = {"n_envs": 2, "eval_episodes": 4}
 FINISHED = (TrialState.COMPLETE, TrialState.PRUNED)
@@ -182,6 +182,20 @@ def two_workers_finish_exactly(storage, base_yaml, n):
     assert len({t.number for t in done}) == n and len({tuple(sorted(t.params.items())) for t in done}) == n
     extra = [t for t in study.trials if t.state == TrialState.FAIL]
     assert all(t.user_attrs.get("fail_reason") == CAP_REACHED for t in extra) and len(extra) <= 2
+
+
+def test_a_trial_waiting_in_the_queue_counts_toward_the_cap():
+    # The interleaving two workers hit under load: A's ask() lists the queue, holding only A's own
+    # trial; B enqueues trial 3 and pops A's trial; A finds nothing left and creates trial 4, while
+    # 3 waits for B's next ask().
+    study = optuna.create_study()
+    for value in (1.0, 2.0, 3.0):
+        study.add_trial(optuna.trial.create_trial(value=value))
+    study.enqueue_trial({})
+    study.add_trial(optuna.trial.create_trial(state=TrialState.RUNNING))
+    assert [(t.number, t.state) for t in study.trials[3:]] == [(3, TrialState.WAITING), (4, TrialState.RUNNING)]
+    assert not under_cap(study, 4, cap=4)  # were only finished and running trials counted, both would run
+    assert under_cap(study, 3, cap=4)
 
 
 def test_two_workers_on_one_journal_file_finish_exactly_n_trials(tmp_path, base_yaml):

@@ -1,10 +1,11 @@
 """One tuning worker: joins (or creates) a study and runs trials until the study-wide cap.
 
 Any number of workers may share a study. The cap is exact: a trial is only run while fewer than
-``max_total_trials`` trials numbered before it are finished or running; one asked for beyond the
-cap is recorded as failed ("cap reached") and not run. Trials that raise or diverge are recorded
-as failed with their reason and the worker goes on; a worker killed mid-trial leaves its trial
-RUNNING until the next worker marks it failed, and every finished trial stays in the storage.
+``max_total_trials`` trials numbered before it are finished, running or waiting
+(:func:`under_cap`); one asked for beyond the cap is recorded as failed ("cap reached") and not
+run. Trials that raise or diverge are recorded as failed with their reason and the worker goes
+on; a worker killed mid-trial leaves its trial RUNNING until the next worker marks it failed, and
+every finished trial stays in the storage.
 """
 
 from __future__ import annotations
@@ -38,6 +39,19 @@ def n_finished(study: optuna.Study) -> int:
     return len(study.get_trials(deepcopy=False, states=FINISHED))
 
 
+def under_cap(study: optuna.Study, number: int, cap: int) -> bool:
+    """Whether trial ``number`` may run: fewer than ``cap`` trials numbered before it are finished,
+    running or waiting. Waiting ones count because ``ask()`` can miss a trial another worker has
+    just enqueued and create a newer one; the missed trial is popped and run later, and its own
+    check cannot see the newer trial, so without it both could run past the cap."""
+    earlier = [
+        t
+        for t in study.get_trials(deepcopy=False, states=(*FINISHED, TrialState.RUNNING, TrialState.WAITING))
+        if t.number < number
+    ]
+    return len(earlier) < cap
+
+
 def run_worker(
     study: optuna.Study,
     objective: Callable[[optuna.Trial], float],
@@ -58,12 +72,7 @@ def run_worker(
             # mark_worker, an unnamed RUNNING trial could not be told from a live one
             study.enqueue_trial({}, user_attrs={"worker": worker_name()})
             trial = study.ask()
-        earlier = [
-            t
-            for t in study.get_trials(deepcopy=False, states=(*FINISHED, TrialState.RUNNING))
-            if t.number < trial.number
-        ]
-        if len(earlier) >= cap:
+        if not under_cap(study, trial.number, cap):
             trial.set_user_attr("fail_reason", CAP_REACHED)
             study.tell(trial, state=TrialState.FAIL)
             break
