@@ -107,25 +107,48 @@ def job_name(job: tuple) -> str:
     return run_name(*job[:4]) + ("-curriculum" if job[5] == "curriculum" else "")
 
 
-def expected_minutes(job: tuple, done: dict[str, dict], cpu: str) -> float | None:
-    """How long ``job`` should take: the mean minutes of its finished siblings (the same method and
-    cell, other seeds), those on ``cpu`` where any ran on it; None where none has finished."""
-    cell = re.sub(r"-seed\d+", "", job_name(job))
-    siblings = [run for name, run in done.items() if re.sub(r"-seed\d+", "", name) == cell]
-    here = [run for run in siblings if run.get("cpus") == [cpu]]
-    return float(np.mean([run["minutes"] for run in here or siblings])) if siblings else None
+def cell_minutes(done: dict[str, dict], cpu: str) -> dict[tuple[str, str], float]:
+    """Mean minutes of each (method, cell) over its finished seeds, those on ``cpu`` where any ran on it."""
+    cells: dict[tuple[str, str], list[dict]] = {}
+    for name, run in done.items():
+        method, cell = re.sub(r"-seed\d+", "", name).split("-", 1)
+        cells.setdefault((method, cell), []).append(run)
+    return {
+        key: float(np.mean([run["minutes"] for run in [r for r in runs if r.get("cpus") == [cpu]] or runs]))
+        for key, runs in cells.items()
+    }
+
+
+def expected_minutes(job: tuple, minutes: dict[tuple[str, str], float]) -> tuple[float | None, bool]:
+    """How long ``job`` should take, and whether that is scaled rather than measured: the mean of
+    its finished siblings (same method and cell, other seeds); failing those, another method's
+    minutes on this cell times the ratio of the two methods' minutes on a cell both finished
+    (averaged over such pairs); None where neither exists."""
+    method, cell = re.sub(r"-seed\d+", "", job_name(job)).split("-", 1)
+    if (method, cell) in minutes:
+        return minutes[method, cell], False
+    scaled = [
+        minutes[other, cell] * minutes[method, shared] / minutes[other, shared]
+        for other, shared in minutes
+        if other != method and shared != cell and (other, cell) in minutes and (method, shared) in minutes
+    ]
+    return (float(np.mean(scaled)), True) if scaled else (None, False)
 
 
 def plan(todo: list[tuple], done: dict[str, dict], workers: int) -> str:
     """The runs still to go, each with its expected minutes, so that a session can pick what fits."""
     cpu = cpu_model()
-    expected = [expected_minutes(job, done, cpu) for job in todo]
-    lines = [f"{job_name(job)}: " + ("? min" if m is None else f"{m:.0f} min") for job, m in zip(todo, expected)]
-    known = [m for m in expected if m is not None]
+    minutes = cell_minutes(done, cpu)
+    expected = [expected_minutes(job, minutes) for job in todo]
+    lines = [
+        f"{job_name(job)}: " + ("? min" if m is None else f"{'~' if scaled else ''}{m:.0f} min")
+        for job, (m, scaled) in zip(todo, expected)
+    ]
+    known = [m for m, _ in expected if m is not None]
     lines.append(
-        f"{len(todo)} runs; the {len(known)} with finished siblings about {sum(known):.0f} min of one core"
-        f" ({sum(known) / max(1, workers):.0f} min on {max(1, workers)} workers), from those siblings' minutes"
-        f" (on {cpu} where they ran on it)"
+        f"{len(todo)} runs; the {len(known)} with an estimate about {sum(known):.0f} min of one core"
+        f" ({sum(known) / max(1, workers):.0f} min on {max(1, workers)} workers), from finished siblings'"
+        f" minutes (on {cpu} where they ran on it), ~ where scaled from another method's on the same cell"
     )
     return "\n".join(lines)
 

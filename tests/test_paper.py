@@ -249,20 +249,23 @@ def test_a_table_built_from_some_seeds_keeps_the_finished_runs_of_the_others(tmp
     assert "| SAC (SB3, shared) | 60.0 ± 10.0 / 12.0 ± 0.0 (–) |" in table and "seeds 0, 1;" in table
 
 
-def test_the_plan_lists_the_runs_to_go_with_their_siblings_minutes_and_runs_nothing(tmp_path, capsys):
+def test_the_plan_lists_the_runs_to_go_with_their_expected_minutes_and_runs_nothing(tmp_path, capsys):
     folder = tmp_path / "results" / "paper_runs" / "laptop"
     folder.mkdir(parents=True)
     siblings = {"maddpg-line5-seed0": (20.0, cpu_model()), "maddpg-line5-seed2": (50.0, "another CPU")}
     siblings["ppo-line5-seed0"] = (30.0, "another CPU")
+    siblings |= {"ppo-polygon4-seed0": (10.0, "another CPU"), "dgn-polygon4-seed0": (40.0, "another CPU")}
     for name, (minutes, cpu) in siblings.items():
         (folder / f"{name}.json").write_text(json.dumps({"seed": int(name[-1]), "minutes": minutes, "cpus": [cpu]}))
-    argv = ["--table", "1", "--tasks", "line", "--methods", "maddpg", "ppo", "dgn", "--seeds", "0", "1", "2"]
+    argv = ["--table", "1", "--tasks", "line", "--methods", "maddpg", "ppo", "dgn", "sac", "--seeds", "0", "1", "2"]
     main([*argv, "--plan", "--results", str(tmp_path / "results"), "--runs", str(tmp_path / "runs")])
     out = capsys.readouterr().out
-    assert "6 of 9 runs to go" in out
+    assert "9 of 12 runs to go" in out
     assert "maddpg-line5-seed1: 20 min" in out  # this CPU's sibling, not the other CPU's 50
-    assert "ppo-line5-seed2: 30 min" in out and "dgn-line5-seed0: ? min" in out  # any CPU's, else unknown
-    assert "the 3 with finished siblings about 80 min of one core (40 min on 2 workers)" in out
+    assert "ppo-line5-seed2: 30 min" in out  # any CPU's sibling where none ran here
+    assert "dgn-line5-seed0: ~120 min" in out  # PPO's 30 on line, times DGN / PPO on polygon (40 / 10)
+    assert "sac-line5-seed0: ? min" in out  # no SAC run anywhere to scale from
+    assert "the 6 with an estimate about 440 min of one core (220 min on 2 workers)" in out
     assert sorted(p.name for p in folder.iterdir()) == sorted(f"{name}.json" for name in siblings)
     assert not (tmp_path / "runs").exists() and not (tmp_path / "results" / "paper_table1.md").exists()
 
