@@ -320,6 +320,34 @@ def machines(runs: list[dict]) -> str:
     return "on " + "; ".join(f"{cpu} ({n} runs)" for cpu, n in counts.most_common())
 
 
+def cell_runs(runs: dict[str, dict], algo: str, task: str, n: int, seeds: list[int]) -> list[dict]:
+    return [runs[k] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
+
+
+def return_table(
+    runs: dict[str, dict], methods: list[str], seeds: list[int], cells: list[tuple[str, int]]
+) -> list[str]:
+    """Each cell's return and near misses: what tells the methods apart where every S% is 0."""
+    lines = [
+        "",
+        "Return (the agents' mean reward summed over an episode) / games that came within 0.2 of success",
+        "at some step (%; where success is a distance), mean ± std over the seeds that finished:",
+        "",
+        "| method | " + " | ".join(f"{t} N = {n}" for t, n in cells) + " |",
+        "|---|" + "---|" * len(cells),
+    ]
+    for algo in methods:
+        row = [NAMES[algo]]
+        for task, n in cells:
+            found = cell_runs(runs, algo, task, n, seeds)
+            near = mean_std([r.get("within", {}).get("0.2", np.nan) for r in found], 100)
+            ours = mean_std([r["mean_return"] for r in found]) + ("" if near == "n/a" else f" / {near}")
+            ours += f" [{len(found)} of {len(seeds)} seeds]" if len(found) < len(seeds) else ""
+            row.append(ours if found else "not run")
+        lines.append("| " + " | ".join(row) + " |")
+    return lines
+
+
 def table_markdown(
     table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None, results: Path = RESULTS
 ) -> str:
@@ -369,7 +397,7 @@ def table_markdown(
             row = [NAMES[algo]]
             for task, n in cells:
                 column = TABLE_CELLS[table].index((task, n))  # the paper's column, whatever the filter
-                found = [runs[k] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
+                found = cell_runs(runs, algo, task, n, seeds)
                 counted += found
                 paper = PAPER_TABLE1 if table == 1 else PAPER_TABLE2
                 paper_s = paper.get(algo, [None] * 4)[column]
@@ -388,6 +416,7 @@ def table_markdown(
             + " | ".join(f"{100 * c['success_rate']:.1f} / {c['mel']:.1f}" for c in top)
             + " |"
         )
+        lines += return_table(runs, methods, seeds, cells)
     lines += [
         "",
         f"Budget `{budget}`; seeds {', '.join(map(str, seeds))}; each run evaluated on held-out games (seeds 10000+),",

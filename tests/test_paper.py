@@ -242,11 +242,33 @@ def test_a_table_built_from_some_seeds_keeps_the_finished_runs_of_the_others(tmp
     cells = tmp_path / "paper_runs" / "laptop"
     cells.mkdir(parents=True)
     for seed, success in ((0, 0.5), (1, 0.7)):
-        run = {"success_rate": success, "mel": 12.0, "minutes": 10.0, "history": [], "seed": seed}
+        run = {"success_rate": success, "mel": 12.0, "mean_return": 1.0, "minutes": 10.0, "history": [], "seed": seed}
         (cells / f"sac-navigation3-seed{seed}.json").write_text(json.dumps(run))
     main(["--table", "1", "--seeds", "0", "--aggregate-only", "--results", str(tmp_path)])
     table = (tmp_path / "paper_table1.md").read_text()
     assert "| SAC (SB3, shared) | 60.0 ± 10.0 / 12.0 ± 0.0 (–) |" in table and "seeds 0, 1;" in table
+
+
+def test_a_table_gives_each_cells_return_and_near_misses_which_tell_methods_apart_at_s_0(tmp_path):
+    cells = tmp_path / "paper_runs" / "laptop"
+    cells.mkdir(parents=True)
+    runs = {
+        "maac-navigation11-seed0": (-48.0, {"0.1": 0.0, "0.2": 0.0}),
+        "hgatsac-navigation11-seed0": (-32.0, {"0.1": 0.0, "0.2": 0.02}),
+        "hgatsac-navigation11-seed1": (-34.0, {"0.1": 0.0, "0.2": 0.04}),
+        "maddpg-navigation11-seed0": (-60.0, {}),  # a run from before near misses were measured
+    }
+    for name, (ret, within) in runs.items():
+        run = {"success_rate": 0.0, "mel": float("nan"), "mean_return": ret, "within": within, "minutes": 1.0}
+        (cells / f"{name}.json").write_text(json.dumps(run | {"seed": int(name[-1]), "history": []}))
+    argv = ["--table", "2", "--tasks", "navigation11", "--methods", "maddpg", "maac", "hgatsac", "dgn"]
+    main([*argv, "--seeds", "0", "1", "--aggregate-only", "--results", str(tmp_path)])
+    table = (tmp_path / "paper_table2.md").read_text()
+    returns = table[table.index("Return (the agents' mean reward") :].splitlines()
+    row = {line.split(" | ")[0][2:]: line.split(" | ")[3] for line in returns if line.startswith("| ")}
+    assert row["HGATSAC (MAHGAC)"] == "-33.0 ± 1.0 / 3.0 ± 1.0"  # navigation N = 11, the third column
+    assert row["MAAC"] == "-48.0 ± 0.0 / 0.0 ± 0.0 [1 of 2 seeds]"
+    assert row["MADDPG"] == "-60.0 ± 0.0 [1 of 2 seeds]" and row["DGN"] == "not run"
 
 
 def test_the_plan_lists_the_runs_to_go_with_their_expected_minutes_and_runs_nothing(tmp_path, capsys):
