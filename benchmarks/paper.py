@@ -331,7 +331,8 @@ def return_table(
     lines = [
         "",
         "Return (the agents' mean reward summed over an episode) / games that came within 0.2 of success",
-        "at some step (%; where success is a distance), mean ± std over the seeds that finished:",
+        "at some step (%; where success is a distance, over the runs that measured it), mean ± std over the",
+        "seeds that finished:",
         "",
         "| method | " + " | ".join(f"{t} N = {n}" for t, n in cells) + " |",
         "|---|" + "---|" * len(cells),
