@@ -321,6 +321,7 @@ def machines(runs: list[dict]) -> str:
 
 
 def cell_runs(runs: dict[str, dict], algo: str, task: str, n: int, seeds: list[int]) -> list[dict]:
+    """The finished runs of one cell (method, task, team size), in the order of ``seeds``."""
     return [runs[k] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
 
 
