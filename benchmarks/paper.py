@@ -317,7 +317,7 @@ def table3_runs(runs: dict[str, dict], seeds: list[int]) -> tuple[list[dict], li
 def machines(runs: list[dict]) -> str:
     """Which CPUs the runs ran on, with how many runs each: minutes from different CPUs do not compare."""
     counts = Counter(" + ".join(r.get("cpus") or ["CPU not recorded"]) for r in runs)
-    return "on " + "; ".join(f"{cpu} ({n} runs)" for cpu, n in counts.most_common())
+    return "on " + "; ".join(f"{cpu} ({n} run{'s' * (n != 1)})" for cpu, n in counts.most_common())
 
 
 def cell_runs(runs: dict[str, dict], algo: str, task: str, n: int, seeds: list[int]) -> list[dict]:

@@ -33,7 +33,7 @@ def test_the_wall_clock_names_each_cpu_with_its_runs_and_the_runs_that_predate_t
     from benchmarks.paper import machines
 
     runs = [{"cpus": ["Xeon A"]}, {"cpus": ["Xeon A"]}, {"cpus": ["Xeon A", "Xeon B"]}, {}]
-    assert machines(runs) == "on Xeon A (2 runs); Xeon A + Xeon B (1 runs); CPU not recorded (1 runs)"
+    assert machines(runs) == "on Xeon A (2 runs); Xeon A + Xeon B (1 run); CPU not recorded (1 run)"
 
 
 def test_table_3_is_the_curriculum_against_scratch(tmp_path):
