@@ -1,0 +1,2 @@
+algorithm:
+  train_freq: 2
