@@ -84,7 +84,7 @@ def budget_overrides(budget: str, algo: str, n_agents: int, task_budget: int, ta
 def cell_config(algo: str, task: str, n_agents: int, seed: int, budget: str) -> dict[str, Any]:
     from sb3_hgat.experiment import deep_update, task_defaults
 
-    config = task_defaults(task, algo)
+    config = task_defaults(task, algo, shared=True)  # the paper's identical settings for every method
     overrides = budget_overrides(budget, algo, n_agents, config["timesteps"], config["n_agents"])
     config.update(n_agents=n_agents, seed=seed)
     return deep_update(config, overrides)

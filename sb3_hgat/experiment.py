@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 import yaml
 from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+from stable_baselines3.common.type_aliases import TrainFrequencyUnit
 
 # The main job's defaults: navigation with 3 agents, sized to finish within 15 minutes on a
 # 2-core CPU. They depart from the paper's (128-dim, batch 1024) for speed on CPU: 64-dim HGAT and
@@ -104,6 +106,14 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
     "polygon": {"timesteps": 1_200_000, "env_kwargs": {"action": "force"}},
     "pursuit": {"timesteps": 2_000_000, "env_kwargs": {"shaping": 10.0, "success_bonus": 100.0}},
 }
+# HGATSAC's own departures from the settings every method shares, per task: `sb3-hgat train`'s
+# defaults, not the comparison's (benchmarks.paper's tables give every method the shared settings,
+# the paper's "identical training settings"). Navigation updates every second VecEnv step: on 3
+# seeds the same final S% (99.3 ± 0.5 against 99.7 ± 0.5) in under half the minutes (5.0 against
+# 11.4 a run alone on one CPU), the best S% per minute (benchmarks/results/replay_ratio.md).
+HGATSAC_TASK_DEFAULTS: dict[str, dict[str, Any]] = {
+    "navigation": {"algorithm": {"train_freq": 2}},
+}
 EVAL_SEED = 10_000  # evaluation games are seeded apart from training games
 VALIDATION_SEED = 20_000  # games for choosing among checkpoints, apart from both
 
@@ -138,8 +148,9 @@ def deep_update(base: dict, update: dict) -> dict:
     return out
 
 
-def task_defaults(task: str, algo: str = "hgatsac") -> dict[str, Any]:
-    """DEFAULTS with ``algo``'s section, and ``task``'s team size and recipe from TASK_DEFAULTS."""
+def task_defaults(task: str, algo: str = "hgatsac", shared: bool = False) -> dict[str, Any]:
+    """DEFAULTS with ``algo``'s section, and ``task``'s team size and recipe from TASK_DEFAULTS;
+    HGATSAC's own per-task settings on top unless ``shared`` (the settings every method shares)."""
     from envs.tasks import get_task
 
     try:
@@ -148,7 +159,10 @@ def task_defaults(task: str, algo: str = "hgatsac") -> dict[str, Any]:
         raise ConfigError(str(error)) from error
     algorithm_class(algo)  # a clear error for an unknown one
     base = {**DEFAULTS, "algo": algo, "algorithm": ALGORITHM_DEFAULTS[algo]}
-    return deep_update(base, {"task": task, "n_agents": n_agents, **TASK_DEFAULTS[task]})
+    config = deep_update(base, {"task": task, "n_agents": n_agents, **TASK_DEFAULTS[task]})
+    if algo == "hgatsac" and not shared:
+        config = deep_update(config, HGATSAC_TASK_DEFAULTS.get(task, {}))
+    return config
 
 
 def load_hyperparams(path: str | None, task: str | None = None, algo: str | None = None) -> dict[str, Any]:
@@ -344,19 +358,36 @@ def resume_model(out: Path, env: Any) -> Any:
         steps, path = checkpoints(out)[-1]
         buffer = out / "checkpoints" / f"model_replay_buffer_{steps}_steps.pkl"
     model = load_model(str(path), env=env)
+    steps = model.num_timesteps // model.n_envs  # VecEnv steps
+    replay = None
     if buffer.is_file():
         model.load_replay_buffer(buffer)
         replay = model.replay_buffer
         if not replay.full:
             # SB3 stores a step's transition after the callbacks, so the buffer saved at a checkpoint
             # lacks that step's: the count goes back to the last stored step, which is taken again
-            model.num_timesteps = replay.pos * replay.n_envs
+            steps = replay.pos
     elif hasattr(model, "replay_buffer"):
         print(
             f"resuming at {model.num_timesteps} agent-steps with an empty replay buffer "
             "(none was saved: --save-replay-buffer)"
         )
+    # back to where the unbroken run began a rollout, so that the updates fall on its steps and the
+    # run ends at its count; the steps after it are taken again (a checkpoint comes mid-rollout)
+    steps -= steps % rollout_steps(model)
+    if replay is not None and not replay.full:
+        replay.pos = steps
+    model.num_timesteps = steps * model.n_envs
     return model
+
+
+def rollout_steps(model: Any) -> int:
+    """VecEnv steps between the model's updates: PPO's ``n_steps``, an off-policy model's
+    ``train_freq`` in steps (1 where it counts episodes, which a step count cannot align to)."""
+    if isinstance(model, OnPolicyAlgorithm):
+        return model.n_steps
+    frequency, unit = model.train_freq
+    return frequency if unit == TrainFrequencyUnit.STEP else 1
 
 
 def choose_checkpoint(folder: Path, last: int = 5, episodes: int = 50, test_episodes: int = 100) -> dict:

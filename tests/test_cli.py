@@ -260,6 +260,22 @@ def test_a_killed_run_resumes_from_its_last_checkpoint_with_its_replay_buffer(tm
     assert main(["train", "--resume", str(tmp_path / "nothing")]) == 2
 
 
+def test_a_ppo_run_killed_mid_rollout_resumes_to_an_unbroken_runs_count(tmp_path, monkeypatch):
+    # rollouts of 32 steps x 6 slots = 192 agent-steps; the checkpoint at 792 comes 4 steps into
+    # the fifth, whose update had not run: the run goes on from 768 and ends at 1152, as unbroken
+    settings = {"n_envs": 2, "eval_episodes": 2, "eval_freq": 400, "algorithm": {"n_steps": 32, "batch_size": 64}}
+    path = tmp_path / "ppo.yaml"
+    path.write_text(yaml.safe_dump(settings))
+    out = tmp_path / "run"
+    argv = ["train", "--algo", "ppo", "--timesteps", "1152", "--hyperparams", str(path), "--out", str(out)]
+    killed_at_evaluation(monkeypatch, kill_at=2)
+    with pytest.raises(KeyboardInterrupt):
+        main([*argv, "--no-progress-bar"])
+    monkeypatch.undo()
+    assert main(["train", "--resume", str(out), "--no-progress-bar"]) == 0
+    assert json.loads((out / "evaluation.json").read_text())["timesteps"] == 1152
+
+
 def test_a_finished_run_goes_on_to_a_larger_budget_with_its_replay_buffer(tmp_path, tiny_yaml, capsys):
     out = tmp_path / "run"
     argv = ["train", "--timesteps", "600", "--eval-freq", "400", "--hyperparams", tiny_yaml, "--out", str(out)]
