@@ -4,6 +4,7 @@ task: navigation
 n_agents: 7
 timesteps: 1500000
 algorithm:
+  train_freq: 1  # as measured: an update every VecEnv step (navigation's default then, 2 now)
   policy_kwargs:
     actor_averaging: null
 env_kwargs:

@@ -5,5 +5,6 @@ env_kwargs:
   success_bonus: 0.0
   action: mpe
 algorithm:
+  train_freq: 1  # as measured: an update every VecEnv step (navigation's default then, 2 now)
   policy_kwargs:
     actor_averaging: null

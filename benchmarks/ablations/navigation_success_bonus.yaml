@@ -2,6 +2,7 @@
 # does it make the rule's last 0.1 reliable? Measured without the averaged actor (off here); the
 # navigation recipe otherwise
 algorithm:
+  train_freq: 1  # as measured: an update every VecEnv step (navigation's default then, 2 now)
   policy_kwargs:
     actor_averaging: null
 env_kwargs:

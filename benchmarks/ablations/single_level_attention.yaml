@@ -3,5 +3,6 @@
 # groups; the same sizes (64-dim, 2 heads, 3 hops), the shared encoder trained by the critic's
 # loss, the navigation recipe otherwise.
 algorithm:
+  train_freq: 1  # as measured: an update every VecEnv step (navigation's default then, 2 now)
   policy_kwargs:
     extractor: gat
