@@ -126,7 +126,10 @@ def main(argv: list[str] | None = None) -> None:
         "buffers included (`sb3-hgat train --resume` with the budget raised to 3M; no schedule depends",
         "on the budget), seed 2 ran 3M in one go; the minutes are both parts together. Pursuit N = 4 at",
         "2M (the recipe now): every seed went on the same way from its 1.2M run, which ran when 1.2M",
-        "was pursuit's default (its command, `--task pursuit`, now runs 2M).",
+        "was pursuit's default (its command, `--task pursuit`, now runs 2M). Navigation N = 3 (the main",
+        "job): one update every second VecEnv step (`train_freq 2`, its default since December 2026),",
+        "one run at a time; with an update every step, the default before: 99.7 ± 0.5, 15.3 ± 1.9 min",
+        "side by side, 11.4 alone (`main_job_every_step_navigation3.json`, `replay_ratio.md`).",
         "",
         "| task | N | S% per seed (final model) | S% mean ± std | S% of the chosen checkpoint, per seed: mean ± std "
         "| MEL | return | ceiling S% | paper S% | target met? | budget (agent-steps) | minutes per run |",

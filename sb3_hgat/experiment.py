@@ -23,9 +23,10 @@ from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.type_aliases import TrainFrequencyUnit
 
-# The main job's defaults: navigation with 3 agents, sized to finish within 15 minutes on a
-# 2-core CPU. They depart from the paper's (128-dim, batch 1024) for speed on CPU: 64-dim HGAT and
-# heads, batches of 256 agent rows; the structure (3 hops, central attention critic) is the paper's.
+# The main job's defaults: navigation with 3 agents, sized to finish within 10 minutes on a
+# 2-core CPU (with navigation's recipe and HGATSAC's own setting for it, below, on top). They depart
+# from the paper's (128-dim, batch 1024) for speed on CPU: 64-dim HGAT and heads, batches of 256
+# agent rows; the structure (3 hops, central attention critic) is the paper's.
 SAC_SETTINGS: dict[str, Any] = {
     "learning_rate": 1e-3,
     "buffer_size": 1_000_000,
