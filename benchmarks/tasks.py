@@ -129,7 +129,9 @@ def main(argv: list[str] | None = None) -> None:
         "was pursuit's default (its command, `--task pursuit`, now runs 2M). Navigation N = 3 (the main",
         "job): one update every second VecEnv step (`train_freq 2`, its default since December 2026),",
         "one run at a time; with an update every step, the default before: 99.7 ± 0.5, 15.3 ± 1.9 min",
-        "side by side, 11.4 alone (`main_job_every_step_navigation3.json`, `replay_ratio.md`).",
+        "side by side, 11.4 alone (`main_job_every_step_navigation3.json`, `replay_ratio.md`). Polygon",
+        "N = 4: the recipe with half the updates (`train_freq 2`, its default since December 2026, with",
+        "the averaged actor); the row with `--task polygon` at 25 minutes ran when it updated every step.",
         "",
         "| task | N | S% per seed (final model) | S% mean ± std | S% of the chosen checkpoint, per seed: mean ± std "
         "| MEL | return | ceiling S% | paper S% | target met? | budget (agent-steps) | minutes per run |",

@@ -109,11 +109,15 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
 }
 # HGATSAC's own departures from the settings every method shares, per task: `sb3-hgat train`'s
 # defaults, not the comparison's (benchmarks.paper's tables give every method the shared settings,
-# the paper's "identical training settings"). Navigation updates every second VecEnv step: on 3
-# seeds the same final S% (99.3 ± 0.5 against 99.7 ± 0.5) in under half the minutes (5.0 against
-# 11.4 a run alone on one CPU), the best S% per minute (benchmarks/results/replay_ratio.md).
+# the paper's "identical training settings"). Navigation and polygon update every second VecEnv
+# step, the best S% per minute (benchmarks/results/replay_ratio.md): navigation on 3 seeds the same
+# final S% (99.3 ± 0.5 against 99.7 ± 0.5) in under half the minutes (5.0 against 11.4 a run alone
+# on one CPU); polygon 100 / 100 / 100 in 10.7 ± 0.6 min a run beside another, where every step took
+# 18.3 for seed 0's 100 (both level per minute up to 95 %; every step gave the shorter MEL, 9.4
+# against 10.3).
 HGATSAC_TASK_DEFAULTS: dict[str, dict[str, Any]] = {
     "navigation": {"algorithm": {"train_freq": 2}},
+    "polygon": {"algorithm": {"train_freq": 2}},
 }
 EVAL_SEED = 10_000  # evaluation games are seeded apart from training games
 VALIDATION_SEED = 20_000  # games for choosing among checkpoints, apart from both
