@@ -17,8 +17,8 @@ mean ± std over seeds, the paper's figure beside each, the ceiling as a row) an
 ``paper_table<T>.png`` (S% and return against agent-steps, a panel per task).
 
 Every method of a cell gets the same settings: the task's recipe and the shared SAC settings, not
-HGATSAC's own per-task ones (``HGATSAC_TASK_DEFAULTS``: ``sb3-hgat train`` on navigation and
-polygon updates every second step, the tables' cells every step).
+HGATSAC's own per-task ones (``HGATSAC_TASK_DEFAULTS``: ``sb3-hgat train`` on navigation, line
+and polygon updates every second step, the tables' cells every step).
 
 Budgets: ``smoke`` checks the plumbing in minutes (its numbers mean nothing); ``laptop`` is each
 task's own budget (``sb3-hgat train``'s, 0.45-2M agent-steps at the paper's team size, 10-60 minutes

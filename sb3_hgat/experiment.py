@@ -109,14 +109,17 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
 }
 # HGATSAC's own departures from the settings every method shares, per task: `sb3-hgat train`'s
 # defaults, not the comparison's (benchmarks.paper's tables give every method the shared settings,
-# the paper's "identical training settings"). Navigation and polygon update every second VecEnv
-# step, the best S% per minute (benchmarks/results/replay_ratio.md): navigation on 3 seeds the same
-# final S% (99.3 ± 0.5 against 99.7 ± 0.5) in under half the minutes (5.0 against 11.4 a run alone
-# on one CPU); polygon 100 / 100 / 100 in 10.7 ± 0.6 min a run beside another, where every step took
-# 18.3 for seed 0's 100 (both level per minute up to 95 %; every step gave the shorter MEL, 9.4
-# against 10.3).
+# the paper's "identical training settings"). Navigation, line and polygon update every second
+# VecEnv step, the best S% per minute (benchmarks/results/replay_ratio.md): navigation on 3 seeds the
+# same final S% (99.3 ± 0.5 against 99.7 ± 0.5) in under half the minutes (5.0 against 11.4 a run
+# alone on one CPU); line 100 / 100 / 100 in 15.1 ± 0.4 min a run, where every step took 26.2 for
+# seed 0's 100; polygon 100 / 100 / 100 in 10.7 ± 0.6 min a run beside another, where every step
+# took 18.3 for seed 0's 100. On line and polygon the two are level per minute up to 90-95 %, so
+# half the updates buy the budget's end sooner; every step gave the shorter MEL (line 10.7 against
+# 11.5, polygon 9.4 against 10.3).
 HGATSAC_TASK_DEFAULTS: dict[str, dict[str, Any]] = {
     "navigation": {"algorithm": {"train_freq": 2}},
+    "line": {"algorithm": {"train_freq": 2}},
     "polygon": {"algorithm": {"train_freq": 2}},
 }
 EVAL_SEED = 10_000  # evaluation games are seeded apart from training games
