@@ -116,7 +116,8 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
 # seed 0's 100; polygon 100 / 100 / 100 in 10.7 ± 0.6 min a run beside another, where every step
 # took 18.3 for seed 0's 100. On line and polygon the two are level per minute up to 90-95 %, so
 # half the updates buy the budget's end sooner; every step gave the shorter MEL (line 10.7 against
-# 11.5, polygon 9.4 against 10.3).
+# 11.5, polygon 9.4 against 10.3). Pursuit keeps every step: with half the updates it was behind at
+# every minute (at 20 min 69-85 % against 89 %) and ended lower (88.3 ± 3.8 against 97 on seed 0).
 HGATSAC_TASK_DEFAULTS: dict[str, dict[str, Any]] = {
     "navigation": {"algorithm": {"train_freq": 2}},
     "line": {"algorithm": {"train_freq": 2}},
