@@ -66,9 +66,12 @@ def summarise(runs: Path, task: str | None, hyperparams: str | None) -> dict:
         evaluation = json.loads((folder / "evaluation.json").read_text())
         if "chosen_checkpoint" not in evaluation and (folder / "selection.json").is_file():  # benchmarks.checkpoints'
             evaluation["chosen_checkpoint"] = json.loads((folder / "selection.json").read_text())
-        env_kwargs = yaml.safe_load((folder / "hyperparams.yaml").read_text())["env_kwargs"]
+        # what the seed trained with, from its own settings: the command line alone goes stale when
+        # a default changes (an every-step run of `--task line` reads as half the updates now)
+        settings = yaml.safe_load((folder / "hyperparams.yaml").read_text())
         minutes, cpus = written_wall_clock(folder)
-        run = {"seed": seed, "command_minutes": round(minutes, 2), "cpus": cpus, "env_kwargs": env_kwargs}
+        run = {"seed": seed, "command_minutes": round(minutes, 2), "cpus": cpus}
+        run.update(env_kwargs=settings["env_kwargs"], algorithm=settings["algorithm"])
         per_seed.append({**run, **evaluation})
 
     def stat(key: str, scale: float = 1.0) -> str:

@@ -46,6 +46,9 @@ def test_a_killed_seed_resumes_with_its_buffer_and_keeps_its_wall_clock(tmp_path
     assert 0 < kept <= round(time.time() - began, 1)  # rounding keeps the order of kept < elapsed
     assert summary["seeds"] == [0] and summary["runs"][0]["command_minutes"] == round(kept / 60, 2)
     assert summary["runs"][0]["cpus"] == [cpu_model()]  # the attempt that predates the record names none
+    # the run's own settings, not only the command that started it
+    assert summary["runs"][0]["algorithm"]["batch_size"] == TINY["algorithm"]["batch_size"]
+    assert summary["runs"][0]["algorithm"]["train_freq"] == 2  # the main job's default under the tiny file
 
 
 def test_a_seed_killed_after_its_evaluation_only_gets_its_wall_clock(tmp_path, monkeypatch):
