@@ -150,7 +150,7 @@ def test_laptop_and_paper_budgets_give_every_team_size_the_same_episodes():
 
 
 def test_the_tables_give_every_method_the_shared_settings_not_hgatsacs_own_defaults():
-    from benchmarks.paper import METHODS, cell_config
+    from benchmarks.paper import METHODS, TABLE_CELLS, cell_config, curriculum_stage_config
     from sb3_hgat.experiment import SAC_SETTINGS, load_hyperparams
 
     assert load_hyperparams(None)["algorithm"]["train_freq"] == 2  # the main job's: half the updates
@@ -159,9 +159,12 @@ def test_the_tables_give_every_method_the_shared_settings_not_hgatsacs_own_defau
     assert load_hyperparams(None, "pursuit")["algorithm"]["train_freq"] == SAC_SETTINGS["train_freq"]
     for budget in ("laptop", "paper"):
         for algo in set(METHODS) - {"ppo"}:
-            for task, n_agents in (("navigation", 3), ("line", 5), ("polygon", 4)):
+            for task, n_agents in TABLE_CELLS[1] + TABLE_CELLS[2]:  # every cell of Tables 1-2
                 algorithm = cell_config(algo, task, n_agents, 0, budget)["algorithm"]
                 assert algorithm["train_freq"] == SAC_SETTINGS["train_freq"] == 1, (algo, task, budget)
+        # Table 3: line 10 from scratch and the curriculum's first stage at 5 agents
+        assert cell_config("hgatsac", "line", 10, 0, budget)["algorithm"]["train_freq"] == 1
+        assert curriculum_stage_config(0, budget)["algorithm"]["train_freq"] == 1
 
 
 def test_main_job_runs_become_laptop_cells_only_when_their_settings_are_the_cells(tmp_path):
