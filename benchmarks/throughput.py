@@ -269,25 +269,38 @@ def device_name(device: str) -> str:
     return machine()
 
 
-def write_train(steps: int, threads: list[int], device: str) -> None:
-    table = train_table(steps, threads, device)
-    name = "train_throughput.md" if device == "cpu" else f"train_throughput_{device.split(':')[0]}.md"
-    text = f"""# Training throughput: gradient steps per second, HGATSAC vs SB3 SAC
+TRAIN_HEADER = """# Training throughput: gradient steps per second, HGATSAC vs SB3 SAC
 
-Device: {device_name(device)}. Command: `python -m benchmarks.throughput train --steps {steps} \
---threads {" ".join(map(str, threads))}{"" if device == "cpu" else f" --device {device}"}`.
 Navigation, 8 games, both algorithms on their defaults (HGATSAC: HGAT 128-dim, 4 heads, 3 hops,
 one encoder shared by actor and critic, central attention critic, [128, 128] heads; SAC:
 [256, 256] MLPs), the same batch of 1024 agent rows (HGATSAC: 1024 // N whole teams), replay
 filled with 2048 real agent-steps first. Each row gives both sides the same torch thread count;
-the two are timed in turn, three rounds of {steps} gradient steps each, and each keeps its best rate.
+the two are timed in turn, three rounds of gradient steps each, and each keeps its best rate.
 GFLOP/step counts the matrix products of one update (torch's `FlopCounterMode`): the step-cost
 ratio cannot fall much below the GFLOP ratio unless HGATSAC's products run faster than SAC's.
-
-{table}
+One section per device: a run replaces its own device's section and keeps the others.
 """
-    (RESULTS / name).write_text(text)
-    print(text)
+
+
+def replace_section(text: str, heading: str, section: str) -> str:
+    """``text`` with its ``## heading`` section replaced by ``section`` (appended if new)."""
+    parts = text.split("\n## ")
+    kept = [part for part in parts[1:] if part.split("\n", 1)[0] != heading]
+    return "\n## ".join([parts[0].rstrip("\n") + "\n", *kept, section]).rstrip("\n") + "\n"
+
+
+def write_train(steps: int, threads: list[int], device: str) -> None:
+    table = train_table(steps, threads, device)
+    heading = device_name(device)
+    command = f"python -m benchmarks.throughput train --steps {steps} --threads {' '.join(map(str, threads))}"
+    command += "" if device == "cpu" else f" --device {device}"
+    section = f"{heading}\n\nCommand: `{command}` ({time.strftime('%Y-%m-%d')}).\n\n{table}\n"
+    path = RESULTS / "train_throughput.md"
+    old = path.read_text() if path.is_file() else TRAIN_HEADER
+    sections = old[old.find("\n## ") :] if "\n## " in old else ""
+    text = replace_section(TRAIN_HEADER + sections, heading, section)
+    path.write_text(text)
+    print(section)
 
 
 PROFILE_TABLE = "## torch.profiler table"

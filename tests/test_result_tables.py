@@ -57,3 +57,18 @@ def test_the_task_table_rebuilds_from_the_committed_summaries_alone(tmp_path, mo
     tasks.main(["--names", "main_job_line5"])
     line = next(row for row in (tmp_path / "tasks.md").read_text().splitlines() if row.startswith("| line | 5 |"))
     assert "| 100 / 98 / 100 | **99.3 ± 0.9** | 100 / 99 / 100: **99.7 ± 0.5** |" in line
+
+
+def test_the_train_throughput_table_keeps_other_machines_sections(tmp_path, monkeypatch):
+    import benchmarks.throughput as throughput
+
+    monkeypatch.setattr(throughput, "RESULTS", tmp_path)
+    monkeypatch.setattr(throughput, "train_table", lambda steps, threads, device: f"| table of {steps} steps |")
+    for machine, steps in [("Xeon, 2 cores", 20), ("EPYC, 2 cores", 20), ("Xeon, 2 cores", 30)]:
+        monkeypatch.setattr(throughput, "device_name", lambda device, machine=machine: machine)
+        throughput.write_train(steps, [1], "cpu")
+    text = (tmp_path / "train_throughput.md").read_text()
+    assert text.startswith(throughput.TRAIN_HEADER)
+    assert text.count("## Xeon, 2 cores") == 1 and text.count("## EPYC, 2 cores") == 1
+    assert "| table of 30 steps |" in text.split("## Xeon, 2 cores")[1]
+    assert "| table of 20 steps |" in text.split("## EPYC, 2 cores")[1].split("## ")[0]
