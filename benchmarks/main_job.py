@@ -9,7 +9,9 @@ not run again, a seed killed mid-way goes on from its last checkpoint (``--save-
 keeps the buffer for it), and runs of one name may be started by several commands (two at a time
 on two cores, one torch thread each). The summary, over every finished seed of
 that name, with each seed's ``evaluation.json`` and the mean ± std of S%, MEL, return and
-minutes, goes to ``benchmarks/results/<name>.json``.
+minutes, goes to ``benchmarks/results/<name>.json``. Seeds that summary already holds and that
+did not run here (run folders stay on the machine that ran them) are kept in it; a seed is added
+to a summary only with the settings its seeds ran with.
 """
 
 from __future__ import annotations
@@ -59,8 +61,10 @@ def finished_seeds(runs: Path) -> list[int]:
     return sorted(int(p.parent.name.removeprefix("seed")) for p in runs.glob("seed*/wall_clock.json"))
 
 
-def summarise(runs: Path, task: str | None, hyperparams: str | None) -> dict:
-    per_seed = []
+def summarise(runs: Path, task: str | None, hyperparams: str | None, elsewhere: list[dict] | None = None) -> dict:
+    """The summary of the finished seeds under ``runs`` and of ``elsewhere``, runs of seeds not
+    run here as a summary written on another machine holds them."""
+    per_seed = list(elsewhere or [])
     for seed in finished_seeds(runs):
         folder = runs / f"seed{seed}"
         evaluation = json.loads((folder / "evaluation.json").read_text())
@@ -73,6 +77,7 @@ def summarise(runs: Path, task: str | None, hyperparams: str | None) -> dict:
         run = {"seed": seed, "command_minutes": round(minutes, 2), "cpus": cpus}
         run.update(env_kwargs=settings["env_kwargs"], algorithm=settings["algorithm"])
         per_seed.append({**run, **evaluation})
+    per_seed.sort(key=lambda run: run["seed"])
 
     def stat(key: str, scale: float = 1.0) -> str:
         return mean_std([run[key] for run in per_seed], scale, digits=2)
@@ -89,6 +94,26 @@ def summarise(runs: Path, task: str | None, hyperparams: str | None) -> dict:
         "command_minutes": stat("command_minutes"),
         "runs": per_seed,
     }
+
+
+def runs_elsewhere(summary: Path, runs: Path, config: dict) -> list[dict]:
+    """The runs of ``summary`` (a committed summary) whose seeds did not finish under ``runs``;
+    an error if one of them trained with other settings than ``config`` (the summary would mix them)."""
+    if not summary.is_file():
+        return []
+    here = set(finished_seeds(runs))
+    kept = [run for run in json.loads(summary.read_text())["runs"] if run["seed"] not in here]
+    for run in kept:
+        ran = {key: run[key] for key in ("task", "n_agents", "timesteps")}
+        ran.update({key: run[key] for key in ("env_kwargs", "algorithm") if key in run})
+        differ = [key for key, value in ran.items() if config[key] != value]
+        if differ:
+            raise SystemExit(
+                f"error: {summary} holds seed {run['seed']}, trained with other {', '.join(differ)} than "
+                f"these settings ({', '.join(f'{key}: {ran[key]} against {config[key]}' for key in differ)}); "
+                "give these runs another --name, or the settings file those seeds ran with"
+            )
+    return kept
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -112,6 +137,8 @@ def main(argv: list[str] | None = None) -> None:
     if args.name is None:
         args.name = f"main_job_{config['task']}{config['n_agents']}"
     runs = Path("runs") / args.name
+    summary_path = RESULTS / f"{args.name}.json"
+    runs_elsewhere(summary_path, runs, config)  # before any seed runs: a summary never mixes settings
     if not args.aggregate_only:
         todo = [seed for seed in args.seeds if not (runs / f"seed{seed}" / "wall_clock.json").is_file()]
         with ThreadPoolExecutor(max(1, args.workers)) as pool:
@@ -125,9 +152,9 @@ def main(argv: list[str] | None = None) -> None:
             )
     if not finished_seeds(runs):
         raise SystemExit(f"no finished run under {runs}/")
-    summary = summarise(runs, args.task, args.hyperparams)
+    summary = summarise(runs, args.task, args.hyperparams, runs_elsewhere(summary_path, runs, config))
     RESULTS.mkdir(exist_ok=True)
-    (RESULTS / f"{args.name}.json").write_text(json.dumps(summary, indent=2))
+    summary_path.write_text(json.dumps(summary, indent=2))
     print({key: value for key, value in summary.items() if key != "runs"})
 
 

@@ -79,7 +79,7 @@ def test_the_runs_are_named_after_the_settings_files_task_and_a_missing_file_sto
         (folder / "wall_clock.json").write_text("{}")
 
     monkeypatch.setattr(main_job, "run_seed", fake_seed)
-    monkeypatch.setattr(main_job, "summarise", lambda runs, task, hyperparams: {"runs": str(runs)})
+    monkeypatch.setattr(main_job, "summarise", lambda runs, task, hyperparams, elsewhere: {"runs": str(runs)})
     (tmp_path / "pursuit3.yaml").write_text(yaml.safe_dump({"task": "pursuit", "n_agents": 3}))
     main_job.main(["--hyperparams", "pursuit3.yaml", "--seeds", "0"])
     assert started == ["runs/main_job_pursuit3/seed0"]
@@ -88,3 +88,41 @@ def test_the_runs_are_named_after_the_settings_files_task_and_a_missing_file_sto
         main_job.main(["--hyperparams", "missing.yaml", "--seeds", "0"])
     assert started == ["runs/main_job_pursuit3/seed0"]  # nothing ran, nothing was summarised
     assert sorted(p.name for p in (tmp_path / "results").iterdir()) == ["main_job_pursuit3.json"]
+
+
+def test_a_seed_run_here_joins_the_seeds_a_summary_holds_from_elsewhere_only_with_their_settings(tmp_path, monkeypatch):
+    import benchmarks.main_job as main_job
+    from sb3_hgat.experiment import load_hyperparams
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(main_job, "RESULTS", tmp_path / "results")
+    config = load_hyperparams(None, None)
+
+    def fake_seed(task, seed, folder, hyperparams, save_replay_buffer):  # a finished run's files
+        folder.mkdir(parents=True)
+        (folder / "hyperparams.yaml").write_text(yaml.safe_dump(load_hyperparams(hyperparams, task)))
+        evaluation = {"task": "navigation", "n_agents": 3, "timesteps": 450_000, "success_rate": 0.5, "mel": 12.0}
+        evaluation["mean_return"] = 1.0
+        (folder / "evaluation.json").write_text(json.dumps(evaluation))
+        (folder / "wall_clock.json").write_text(json.dumps({"command_seconds": 120.0, "cpus": ["here"]}))
+
+    monkeypatch.setattr(main_job, "run_seed", fake_seed)
+    elsewhere = {"seed": 1, "task": "navigation", "n_agents": 3, "timesteps": 450_000, "success_rate": 1.0}
+    elsewhere["mel"] = 10.0
+    elsewhere.update(mean_return=3.0, command_minutes=4.0, cpus=["there"], env_kwargs=config["env_kwargs"])
+    elsewhere["algorithm"] = config["algorithm"]
+    (tmp_path / "results").mkdir()
+    summary_path = tmp_path / "results" / "main_job_navigation3.json"
+    summary_path.write_text(json.dumps({"runs": [elsewhere]}))
+    main_job.main(["--seeds", "0"])
+    summary = json.loads(summary_path.read_text())
+    assert summary["seeds"] == [0, 1] and [run["cpus"] for run in summary["runs"]] == [["here"], ["there"]]
+    assert summary["success_rate_percent"] == "75.00 ± 25.00" and summary["command_minutes"] == "3.00 ± 1.00"
+
+    # seeds that trained with other settings are not mixed in: nothing runs, the summary stays
+    every_step = {**elsewhere, "algorithm": {**config["algorithm"], "train_freq": 1}}
+    summary_path.write_text(json.dumps({"runs": [every_step]}))
+    with pytest.raises(SystemExit, match="seed 1, trained with other algorithm than these settings"):
+        main_job.main(["--seeds", "0", "2"])
+    assert not (tmp_path / "runs" / "main_job_navigation3" / "seed2").exists()
+    assert json.loads(summary_path.read_text()) == {"runs": [every_step]}
