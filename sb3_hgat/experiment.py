@@ -113,8 +113,8 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
 # VecEnv step, the best S% per minute (benchmarks/results/replay_ratio.md): navigation on 3 seeds the
 # same final S% (99.3 ± 0.5 against 99.7 ± 0.5) in under half the minutes (5.0 against 11.4 a run
 # alone on one CPU); line 100 / 100 / 100 in 15.1 ± 0.4 min a run, where every step took 26-32 for
-# seeds 0-1's 100 / 100; polygon 100 / 100 / 100 in 10.7 ± 0.6 min a run beside another, where every
-# step took 18-23 for 100 / 100. On line and polygon neither is ahead per minute up to 90-95 %, so
+# 100 / 100 / 100; polygon 100 / 100 / 100 in 10.7 ± 0.6 min a run beside another, where every
+# step took 18-23 for 100 / 100 / 100. On line and polygon neither is ahead per minute up to 90-95 %, so
 # half the updates buy the budget's end sooner; every step gave the shorter MEL (line 10.6 against
 # 11.5, polygon 9.2 against 10.3). Pursuit keeps every step: with half the updates it was behind at
 # every minute (at 20 min 69-85 % against 89 %) and ended lower (88.3 ± 3.8 against 97 on seed 0).
