@@ -70,5 +70,5 @@ def test_the_train_throughput_table_keeps_other_machines_sections(tmp_path, monk
     text = (tmp_path / "train_throughput.md").read_text()
     assert text.startswith(throughput.TRAIN_HEADER)
     assert text.count("## Xeon, 2 cores") == 1 and text.count("## EPYC, 2 cores") == 1
-    assert "| table of 30 steps |" in text.split("## Xeon, 2 cores")[1]
+    assert "| table of 30 steps |" in text.split("## Xeon, 2 cores")[1] and text.count("| table of 20 steps |") == 1
     assert "| table of 20 steps |" in text.split("## EPYC, 2 cores")[1].split("## ")[0]
