@@ -10,8 +10,8 @@ keeps the buffer for it), and runs of one name may be started by several command
 on two cores, one torch thread each). The summary, over every finished seed of
 that name, with each seed's ``evaluation.json`` and the mean ± std of S%, MEL, return and
 minutes, goes to ``benchmarks/results/<name>.json``. Seeds that summary already holds and that
-did not run here (run folders stay on the machine that ran them) are kept in it; a seed is added
-to a summary only with the settings its seeds ran with.
+did not run here (run folders stay on the machine that ran them) are kept in it and not run again;
+a seed is added to a summary only with the settings its seeds ran with.
 """
 
 from __future__ import annotations
@@ -61,23 +61,25 @@ def finished_seeds(runs: Path) -> list[int]:
     return sorted(int(p.parent.name.removeprefix("seed")) for p in runs.glob("seed*/wall_clock.json"))
 
 
+def seed_record(folder: Path, seed: int) -> dict:
+    """A finished seed's entry in its summary: its evaluation, minutes, CPUs and settings."""
+    evaluation = json.loads((folder / "evaluation.json").read_text())
+    if "chosen_checkpoint" not in evaluation and (folder / "selection.json").is_file():  # benchmarks.checkpoints'
+        evaluation["chosen_checkpoint"] = json.loads((folder / "selection.json").read_text())
+    # what the seed trained with, from its own settings: the command line alone goes stale when
+    # a default changes (an every-step run of `--task line` reads as half the updates now)
+    settings = yaml.safe_load((folder / "hyperparams.yaml").read_text())
+    minutes, cpus = written_wall_clock(folder)
+    run = {"seed": seed, "command_minutes": round(minutes, 2), "cpus": cpus}
+    run.update(env_kwargs=settings["env_kwargs"], algorithm=settings["algorithm"])
+    return {**run, **evaluation}
+
+
 def summarise(runs: Path, task: str | None, hyperparams: str | None, elsewhere: list[dict] | None = None) -> dict:
     """The summary of the finished seeds under ``runs`` and of ``elsewhere``, runs of seeds not
     run here as a summary written on another machine holds them."""
-    per_seed = list(elsewhere or [])
-    for seed in finished_seeds(runs):
-        folder = runs / f"seed{seed}"
-        evaluation = json.loads((folder / "evaluation.json").read_text())
-        if "chosen_checkpoint" not in evaluation and (folder / "selection.json").is_file():  # benchmarks.checkpoints'
-            evaluation["chosen_checkpoint"] = json.loads((folder / "selection.json").read_text())
-        # what the seed trained with, from its own settings: the command line alone goes stale when
-        # a default changes (an every-step run of `--task line` reads as half the updates now)
-        settings = yaml.safe_load((folder / "hyperparams.yaml").read_text())
-        minutes, cpus = written_wall_clock(folder)
-        run = {"seed": seed, "command_minutes": round(minutes, 2), "cpus": cpus}
-        run.update(env_kwargs=settings["env_kwargs"], algorithm=settings["algorithm"])
-        per_seed.append({**run, **evaluation})
-    per_seed.sort(key=lambda run: run["seed"])
+    here = [seed_record(runs / f"seed{seed}", seed) for seed in finished_seeds(runs)]
+    per_seed = sorted([*(elsewhere or []), *here], key=lambda run: run["seed"])
 
     def stat(key: str, scale: float = 1.0) -> str:
         return mean_std([run[key] for run in per_seed], scale, digits=2)
@@ -96,24 +98,41 @@ def summarise(runs: Path, task: str | None, hyperparams: str | None, elsewhere: 
     }
 
 
-def runs_elsewhere(summary: Path, runs: Path, config: dict) -> list[dict]:
-    """The runs of ``summary`` (a committed summary) whose seeds did not finish under ``runs``;
-    an error if one of them trained with other settings than ``config`` (the summary would mix them)."""
+def runs_elsewhere(summary: Path, runs: Path) -> list[dict]:
+    """The runs ``summary`` (a committed summary) holds of seeds that did not finish under ``runs``:
+    run folders stay on the machine that ran them."""
     if not summary.is_file():
         return []
     here = set(finished_seeds(runs))
-    kept = [run for run in json.loads(summary.read_text())["runs"] if run["seed"] not in here]
-    for run in kept:
+    return [run for run in json.loads(summary.read_text())["runs"] if run["seed"] not in here]
+
+
+def refuse_other_settings(runs: dict[str, dict], config: dict) -> None:
+    """Stop if one of ``runs`` (where it is -> its summary entry) trained with other settings than
+    ``config``: seeds are added to a summary only with the settings its seeds ran with."""
+    per_step = config["n_envs"] * config["n_agents"]  # SB3 ends at the first VecEnv step past the budget
+    expected = {**config, "timesteps": -(-config["timesteps"] // per_step) * per_step}
+    for where, run in runs.items():
         ran = {key: run[key] for key in ("task", "n_agents", "timesteps")}
         ran.update({key: run[key] for key in ("env_kwargs", "algorithm") if key in run})
-        differ = [key for key, value in ran.items() if config[key] != value]
+        differ = [key for key, value in ran.items() if expected[key] != value]
         if differ:
             raise SystemExit(
-                f"error: {summary} holds seed {run['seed']}, trained with other {', '.join(differ)} than "
-                f"these settings ({', '.join(f'{key}: {ran[key]} against {config[key]}' for key in differ)}); "
+                f"error: {where} trained with other {', '.join(differ)} than these settings "
+                f"({'; '.join(difference(key, ran[key], expected[key]) for key in differ)}); "
                 "give these runs another --name, or the settings file those seeds ran with"
             )
-    return kept
+
+
+def difference(key: str, ran: object, wanted: object) -> str:
+    """``key: ran against wanted``, for settings dicts only the entries that differ."""
+    if isinstance(ran, dict) and isinstance(wanted, dict):
+        return "; ".join(
+            difference(f"{key}.{k}", ran.get(k), wanted.get(k))
+            for k in {**ran, **wanted}
+            if ran.get(k) != wanted.get(k)
+        )
+    return f"{key}: {ran} against {wanted}"
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -138,9 +157,14 @@ def main(argv: list[str] | None = None) -> None:
         args.name = f"main_job_{config['task']}{config['n_agents']}"
     runs = Path("runs") / args.name
     summary_path = RESULTS / f"{args.name}.json"
-    runs_elsewhere(summary_path, runs, config)  # before any seed runs: a summary never mixes settings
+    elsewhere = runs_elsewhere(summary_path, runs)
+    # before any seed runs: a summary never mixes settings
+    kept = {f"{summary_path}'s seed {run['seed']}": run for run in elsewhere}
+    kept.update({f"{runs}/seed{seed}": seed_record(runs / f"seed{seed}", seed) for seed in finished_seeds(runs)})
+    refuse_other_settings(kept, config)
     if not args.aggregate_only:
-        todo = [seed for seed in args.seeds if not (runs / f"seed{seed}" / "wall_clock.json").is_file()]
+        done = set(finished_seeds(runs)) | {run["seed"] for run in elsewhere}  # a seed run elsewhere too
+        todo = [seed for seed in args.seeds if seed not in done]
         with ThreadPoolExecutor(max(1, args.workers)) as pool:
             list(
                 pool.map(
@@ -152,7 +176,7 @@ def main(argv: list[str] | None = None) -> None:
             )
     if not finished_seeds(runs):
         raise SystemExit(f"no finished run under {runs}/")
-    summary = summarise(runs, args.task, args.hyperparams, runs_elsewhere(summary_path, runs, config))
+    summary = summarise(runs, args.task, args.hyperparams, elsewhere)
     RESULTS.mkdir(exist_ok=True)
     summary_path.write_text(json.dumps(summary, indent=2))
     print({key: value for key, value in summary.items() if key != "runs"})

@@ -122,7 +122,18 @@ def test_a_seed_run_here_joins_the_seeds_a_summary_holds_from_elsewhere_only_wit
     # seeds that trained with other settings are not mixed in: nothing runs, the summary stays
     every_step = {**elsewhere, "algorithm": {**config["algorithm"], "train_freq": 1}}
     summary_path.write_text(json.dumps({"runs": [every_step]}))
-    with pytest.raises(SystemExit, match="seed 1, trained with other algorithm than these settings"):
+    with pytest.raises(SystemExit, match=r"seed 1 trained with other algorithm .*algorithm.train_freq: 1 against 2\)"):
         main_job.main(["--seeds", "0", "2"])
     assert not (tmp_path / "runs" / "main_job_navigation3" / "seed2").exists()
     assert json.loads(summary_path.read_text()) == {"runs": [every_step]}
+
+    # nor seeds run here: seed 0 ran the default budget
+    summary_path.unlink()
+    (tmp_path / "short.yaml").write_text(yaml.safe_dump({"timesteps": 1000}))
+    with pytest.raises(SystemExit, match="main_job_navigation3/seed0 trained with other timesteps"):
+        main_job.main(["--seeds", "2", "--hyperparams", "short.yaml"])
+    # a budget that is no multiple of a VecEnv step (8 games x 3 agents) ends at the next one
+    (tmp_path / "results" / "short.json").write_text(json.dumps({"runs": [{**elsewhere, "timesteps": 1008}]}))
+    main_job.main(["--seeds", "1", "3", "--hyperparams", "short.yaml", "--name", "short"])
+    assert json.loads((tmp_path / "results" / "short.json").read_text())["seeds"] == [1, 3]
+    assert not (tmp_path / "runs" / "short" / "seed1").exists()  # held by the summary: not run again
