@@ -158,11 +158,11 @@ def main(argv: list[str] | None = None) -> None:
     runs = Path("runs") / args.name
     summary_path = RESULTS / f"{args.name}.json"
     elsewhere = runs_elsewhere(summary_path, runs)
-    # before any seed runs: a summary never mixes settings
-    kept = {f"{summary_path}'s seed {run['seed']}": run for run in elsewhere}
-    kept.update({f"{runs}/seed{seed}": seed_record(runs / f"seed{seed}", seed) for seed in finished_seeds(runs)})
-    refuse_other_settings(kept, config)
     if not args.aggregate_only:
+        # before any seed runs: new seeds join a summary only with the settings of those it holds
+        kept = {f"{summary_path}'s seed {run['seed']}": run for run in elsewhere}
+        kept.update({f"{runs}/seed{seed}": seed_record(runs / f"seed{seed}", seed) for seed in finished_seeds(runs)})
+        refuse_other_settings(kept, config)
         done = set(finished_seeds(runs)) | {run["seed"] for run in elsewhere}  # a seed run elsewhere too
         todo = [seed for seed in args.seeds if seed not in done]
         with ThreadPoolExecutor(max(1, args.workers)) as pool:
@@ -175,6 +175,9 @@ def main(argv: list[str] | None = None) -> None:
                 )
             )
     if not finished_seeds(runs):
+        if elsewhere and not args.aggregate_only:
+            print(f"{summary_path} holds every seed asked for (run elsewhere): nothing ran, it stays as it is")
+            return
         raise SystemExit(f"no finished run under {runs}/")
     summary = summarise(runs, args.task, args.hyperparams, elsewhere)
     RESULTS.mkdir(exist_ok=True)

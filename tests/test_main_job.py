@@ -137,3 +137,6 @@ def test_a_seed_run_here_joins_the_seeds_a_summary_holds_from_elsewhere_only_wit
     main_job.main(["--seeds", "1", "3", "--hyperparams", "short.yaml", "--name", "short"])
     assert json.loads((tmp_path / "results" / "short.json").read_text())["seeds"] == [1, 3]
     assert not (tmp_path / "runs" / "short" / "seed1").exists()  # held by the summary: not run again
+    (tmp_path / "results" / "other.json").write_text(json.dumps({"runs": [{**elsewhere, "timesteps": 1008}]}))
+    main_job.main(["--seeds", "1", "--hyperparams", "short.yaml", "--name", "other"])  # nothing to run
+    assert json.loads((tmp_path / "results" / "other.json").read_text()) == {"runs": [{**elsewhere, "timesteps": 1008}]}
