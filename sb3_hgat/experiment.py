@@ -116,8 +116,9 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
 # 100 / 100 / 100; polygon 100 / 100 / 100 in 10.7 ± 0.6 min a run beside another, where every
 # step took 18-23 for 100 / 100 / 100. On line and polygon neither is ahead per minute up to 90-95 %, so
 # half the updates buy the budget's end sooner; every step gave the shorter MEL (line 10.6 against
-# 11.5, polygon 9.2 against 10.3). Pursuit keeps every step: with half the updates it was behind at
-# every minute (at 20 min 69-85 % against 89 %) and ended lower (88.3 ± 3.8 against 97 on seed 0).
+# 11.5, polygon 9.2 against 10.3). Pursuit keeps every step: with half the updates it was behind per
+# minute on one CPU (at 20 min 69-85 % against 89 %), level on another, and ended lower (89.4 ± 3.4
+# over five runs against 94.3 ± 2.1 over three).
 HGATSAC_TASK_DEFAULTS: dict[str, dict[str, Any]] = {
     "navigation": {"algorithm": {"train_freq": 2}},
     "line": {"algorithm": {"train_freq": 2}},
