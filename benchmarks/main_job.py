@@ -160,10 +160,11 @@ def main(argv: list[str] | None = None) -> None:
     elsewhere = runs_elsewhere(summary_path, runs)
     if not args.aggregate_only:
         # before any seed runs: new seeds join a summary only with the settings of those it holds
+        finished = finished_seeds(runs)
         kept = {f"{summary_path}'s seed {run['seed']}": run for run in elsewhere}
-        kept.update({f"{runs}/seed{seed}": seed_record(runs / f"seed{seed}", seed) for seed in finished_seeds(runs)})
+        kept.update({f"{runs}/seed{seed}": seed_record(runs / f"seed{seed}", seed) for seed in finished})
         refuse_other_settings(kept, config)
-        done = set(finished_seeds(runs)) | {run["seed"] for run in elsewhere}  # a seed run elsewhere too
+        done = set(finished) | {run["seed"] for run in elsewhere}  # a seed run elsewhere too
         todo = [seed for seed in args.seeds if seed not in done]
         with ThreadPoolExecutor(max(1, args.workers)) as pool:
             list(
