@@ -296,8 +296,8 @@ def write_train(steps: int, threads: list[int], device: str) -> None:
     command += "" if device == "cpu" else f" --device {device}"
     section = f"{heading}\n\nCommand: `{command}` ({time.strftime('%Y-%m-%d')}).\n\n{table}\n"
     path = RESULTS / "train_throughput.md"
-    old = path.read_text() if path.is_file() else TRAIN_HEADER
-    sections = old[old.find("\n## ") :] if "\n## " in old else ""
+    old = path.read_text() if path.is_file() else ""
+    sections = old[old.find("\n## ") :] if "\n## " in old else ""  # the header is always today's
     text = replace_section(TRAIN_HEADER + sections, heading, section)
     path.write_text(text)
     print(section)
