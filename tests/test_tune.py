@@ -66,6 +66,11 @@ def test_a_two_trial_study_writes_best_yaml_that_train_takes(tmp_path, base_yaml
     assert main(["report", "--storage", str(storage), "--study-name", "nav2", "--out", str(out)]) == 0
     for name in ("report.md", "history.png", "best.yaml"):
         assert (out / name).is_file(), name
+    header, *rows = [line.split(" | ") for line in (out / "report.md").read_text().splitlines() if line[:2] == "| "]
+    minutes = {t.number: t.duration.total_seconds() / 60 for t in trials if t.state == TrialState.COMPLETE}
+    assert header[:3] == ["| trial", "score", "minutes"] and len(rows) == len(minutes) > 0
+    for row in rows:  # each trial's wall-clock, for S% per minute
+        assert float(row[2]) == pytest.approx(minutes[int(row[0][2:])], abs=0.05)
     best = yaml.safe_load((out / "best.yaml").read_text())
     assert best["task"] == "navigation" and "hops" in best["algorithm"]["policy_kwargs"]["features_extractor_kwargs"]
     argv = [

@@ -38,15 +38,18 @@ def write_report(study: optuna.Study, out: Path, top: int = 10) -> list[str]:
         f"Task {base.get('task')} with {base.get('n_agents')} agents, "
         f"tuning {study.user_attrs.get('algo', 'hgatsac')}; "
         f"{base.get('timesteps')} agent-steps per trial, evaluations of {base.get('eval_episodes')} episodes; "
-        "score = success rate + 1e-4 tanh(return / 100).",
+        "score = success rate + 1e-4 tanh(return / 100); minutes: each trial's wall-clock, "
+        "beside whatever ran with it.",
         "",
         "Trials: " + ", ".join(f"{n} {name.lower()}" for name, n in counts.items() if n),
         "",
-        "| trial | score | " + " | ".join(params) + " |",
-        "|---" * (len(params) + 2) + "|",
+        "| trial | score | minutes | " + " | ".join(params) + " |",
+        "|---" * (len(params) + 3) + "|",
     ]
     for t in complete[:top]:
-        lines.append(f"| {t.number} | {t.value:.4f} | " + " | ".join(str(t.params.get(p, "")) for p in params) + " |")
+        minutes = t.duration.total_seconds() / 60
+        cells = [f"{t.value:.4f}", f"{minutes:.1f}", *(str(t.params.get(p, "")) for p in params)]
+        lines.append(f"| {t.number} | " + " | ".join(cells) + " |")
     failed = study.get_trials(deepcopy=False, states=(TrialState.FAIL,))
     if failed:
         lines += ["", "Failed trials:", *[f"- {t.number}: {t.user_attrs.get('fail_reason', '?')}" for t in failed]]
