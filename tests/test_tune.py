@@ -115,6 +115,16 @@ def test_a_pruner_set_to_prune_prunes(tmp_path):
     assert "pruned at" in study.trials[0].user_attrs["prune_reason"]
 
 
+def test_a_trial_is_scored_at_the_end_of_its_budget(tmp_path):
+    # 2 evaluations of a 300-step budget: SB3's drifting schedule evaluates at 152 (or 160) only
+    study = make_study(tmp_path, pruner=optuna.pruners.NopPruner())
+    run_worker(study, Objective(base_config(), n_evaluations=2), n_trials=1, log=lambda _: None)
+    (trial,) = study.trials
+    steps = sorted(trial.intermediate_values)
+    assert len(steps) == 2 and steps[0] < 300 <= steps[-1]
+    assert trial.value == trial.intermediate_values[steps[-1]]
+
+
 def test_a_nan_or_raising_objective_fails_its_trial_and_the_study_goes_on(tmp_path):
     study = make_study(tmp_path)
     outcomes = iter([float("nan"), FloatingPointError("critic loss nan"), 0.5, 0.25])

@@ -37,6 +37,16 @@ class TrialEvalCallback(TeamEvalCallback):
             return False
         return keep_going
 
+    def final_score(self) -> float | None:
+        """The score at the end of the budget. SB3's ``EveryNTimesteps`` schedule drifts by the
+        rollout's step (evaluations at 37 512, 75 024, 112 536 of 150 000), so its last point can
+        fall short of the end; then evaluate once more there."""
+        if not self.history or self.history[-1][0] < self.num_timesteps:
+            super()._on_event()
+            self.last_score = score(self.history[-1][1])
+            self.trial.report(self.last_score, self.num_timesteps)
+        return self.last_score
+
 
 class Objective:
     """Train one trial's settings on ``base_config``'s task for ``timesteps`` agent-steps.
@@ -67,6 +77,7 @@ class Objective:
         model.learn(config["timesteps"], callback=callback)
         if callback.pruned:
             raise optuna.TrialPruned(f"pruned at {model.num_timesteps} agent-steps")
-        if callback.last_score is None or not np.isfinite(callback.last_score):
-            raise FloatingPointError(f"no finite evaluation (last score {callback.last_score})")
-        return callback.last_score
+        final = callback.final_score()
+        if final is None or not np.isfinite(final):
+            raise FloatingPointError(f"no finite evaluation (last score {final})")
+        return final
