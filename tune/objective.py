@@ -37,7 +37,7 @@ class TrialEvalCallback(TeamEvalCallback):
             return False
         return keep_going
 
-    def final_score(self) -> float | None:
+    def final_score(self) -> float:
         """The score at the end of the budget. SB3's ``EveryNTimesteps`` schedule drifts by the
         rollout's step (evaluations at 37 512, 75 024, 112 536 of 150 000), so its last point can
         fall short of the end; then evaluate once more there."""
@@ -45,7 +45,7 @@ class TrialEvalCallback(TeamEvalCallback):
             super()._on_event()
             self.last_score = score(self.history[-1][1])
             self.trial.report(self.last_score, self.num_timesteps)
-        return self.last_score
+        return score(self.history[-1][1])
 
 
 class Objective:
@@ -78,6 +78,6 @@ class Objective:
         if callback.pruned:
             raise optuna.TrialPruned(f"pruned at {model.num_timesteps} agent-steps")
         final = callback.final_score()
-        if final is None or not np.isfinite(final):
+        if not np.isfinite(final):
             raise FloatingPointError(f"no finite evaluation (last score {final})")
         return final
