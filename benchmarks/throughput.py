@@ -241,16 +241,17 @@ def machine() -> str:
     return f"{cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("part", choices=["env", "train", "profile"], help="what to measure")
     parser.add_argument("--seconds", type=float, default=2.0, help="env: timing window per cell")
     parser.add_argument("--steps", type=int, default=20, help="train, profile: gradient steps timed per cell")
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2], help="train: torch thread counts")
     parser.add_argument("--device", default="cpu", help="train: torch device of both models (cpu, cuda)")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     import torch
 
+    check_device(parser, args.device)
     torch.set_num_threads(1)
     RESULTS.mkdir(exist_ok=True)
     if args.part == "train":
@@ -259,6 +260,22 @@ def main() -> None:
         write_profile(args.steps)
     else:
         write_env(args.seconds)
+
+
+def check_device(parser: argparse.ArgumentParser, device: str) -> None:
+    """Refuse a device this torch cannot use before any timing: SB3 would quietly put both models
+    on the CPU and the table would come out under the GPU's name."""
+    import torch
+
+    try:
+        kind = torch.device(device).type
+    except RuntimeError as error:
+        parser.error(f"--device {device!r} is no torch device ({error}); give cpu or cuda")
+    if kind == "cuda" and not torch.cuda.is_available():
+        parser.error(
+            f"--device {device}: this torch ({torch.__version__}) sees no CUDA device; run it on a machine "
+            "with a GPU and a CUDA build of torch, or leave --device out to time the CPU"
+        )
 
 
 def device_name(device: str) -> str:

@@ -2,6 +2,7 @@
 
 import json
 
+import pytest
 import yaml
 
 import benchmarks.ablations as ablations
@@ -72,3 +73,20 @@ def test_the_train_throughput_table_keeps_other_machines_sections(tmp_path, monk
     assert text.count("## Xeon, 2 cores") == 1 and text.count("## EPYC, 2 cores") == 1
     assert "| table of 30 steps |" in text.split("## Xeon, 2 cores")[1] and text.count("| table of 20 steps |") == 1
     assert "| table of 20 steps |" in text.split("## EPYC, 2 cores")[1].split("## ")[0]
+
+
+def test_the_train_benchmark_refuses_a_device_it_cannot_use_before_timing(tmp_path, monkeypatch, capsys):
+    import torch
+
+    import benchmarks.throughput as throughput
+
+    monkeypatch.setattr(throughput, "RESULTS", tmp_path)
+    monkeypatch.setattr(throughput, "train_table", lambda *args: pytest.fail("timed on a device it was not given"))
+    refused = [("gpu0", "is no torch device")]
+    if not torch.cuda.is_available():  # SB3 would put both models on the CPU, under the GPU's name
+        refused.append(("cuda", "sees no CUDA device"))
+    for device, message in refused:
+        with pytest.raises(SystemExit) as exit_:
+            throughput.main(["train", "--device", device])
+        assert exit_.value.code == 2 and message in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())
