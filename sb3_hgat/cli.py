@@ -176,7 +176,10 @@ def build_parser() -> argparse.ArgumentParser:
     fmt = HelpFormatter
     parser = argparse.ArgumentParser(prog="sb3-hgat", description=__doc__.split("\n")[0], formatter_class=fmt)
     parser.add_argument(
-        "--threads", type=int, default=1, help="torch threads (the networks are small: one is fastest on CPU)"
+        "--threads",
+        type=int,
+        default=1,
+        help="torch threads (one, for runs side by side; one run alone on 2 cores gained 0-13 %% from two)",
     )
     sub = parser.add_subparsers(dest="command", required=True)
     d = DEFAULTS
