@@ -179,7 +179,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--threads",
         type=int,
         default=1,
-        help="torch threads (one, for runs side by side; one run alone on 2 cores gained 0-13 %% from two)",
+        help="torch threads (one, for runs side by side; one run alone on 2 cores gained 0-10 %% from two)",
     )
     sub = parser.add_subparsers(dest="command", required=True)
     d = DEFAULTS
