@@ -26,12 +26,16 @@ class TrialEvalCallback(TeamEvalCallback):
         super().__init__(*args, **kwargs)
         self.trial = trial
         self.pruned = False
-        self.last_score: float | None = None
+
+    def report_last(self) -> float:
+        """Report the latest evaluation's score to the trial, at this step."""
+        value = score(self.history[-1][1])
+        self.trial.report(value, self.num_timesteps)
+        return value
 
     def _on_event(self) -> bool:
         keep_going = super()._on_event()
-        self.last_score = score(self.history[-1][1])
-        self.trial.report(self.last_score, self.num_timesteps)
+        self.report_last()
         if self.trial.should_prune():
             self.pruned = True
             return False
@@ -43,8 +47,7 @@ class TrialEvalCallback(TeamEvalCallback):
         fall short of the end; then evaluate once more there."""
         if not self.history or self.history[-1][0] < self.num_timesteps:
             super()._on_event()
-            self.last_score = score(self.history[-1][1])
-            self.trial.report(self.last_score, self.num_timesteps)
+            return self.report_last()
         return score(self.history[-1][1])
 
 
