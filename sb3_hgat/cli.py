@@ -20,6 +20,7 @@ from sb3_hgat.experiment import (
     EVAL_SEED,
     TASK_DEFAULTS,
     ConfigError,
+    budget_warning,
     curriculum,
     has_finished,
     load_for_task,
@@ -82,6 +83,9 @@ def cmd_train(args: argparse.Namespace) -> None:
         if args.save_replay_buffer:
             config["save_replay_buffer"] = True
         out = Path(args.out or f"runs/{config['task']}{config['n_agents']}-seed{config['seed']}")
+        warning = budget_warning(config)
+        if warning:
+            print(f"sb3-hgat train: note: {warning}", file=sys.stderr)
     progress_bar = not args.no_progress_bar
     _, result, summary = train_once(config, out, progress_bar, verbose=args.verbose, resume=bool(args.resume))
     print(

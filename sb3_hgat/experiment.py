@@ -175,6 +175,19 @@ def task_defaults(task: str, algo: str = "hgatsac", shared: bool = False) -> dic
     return config
 
 
+def budget_warning(config: dict[str, Any]) -> str | None:
+    """Why ``config``'s budget may be too small, or None: it is the task's recipe budget, measured
+    at the task's team size, kept for a larger team (navigation: 0 % at 7 agents after 450 000)."""
+    recipe = task_defaults(config["task"], config["algo"])
+    if config["n_agents"] <= recipe["n_agents"] or config["timesteps"] != recipe["timesteps"]:
+        return None
+    return (
+        f"{config['timesteps']} agent-steps is {config['task']}'s recipe for {recipe['n_agents']} agents; "
+        f"{config['n_agents']} agents need more (navigation with 7: 3M, benchmarks/recipes/navigation7_3m.yaml): "
+        "give --timesteps"
+    )
+
+
 def load_hyperparams(path: str | None, task: str | None = None, algo: str | None = None) -> dict[str, Any]:
     """The defaults of the task and algorithm, updated by a YAML file (a run's hyperparams.yaml or
     tune's best.yaml). Task and algorithm: the arguments' (the command line's), else the file's,

@@ -11,7 +11,7 @@ from conftest import killed_at_evaluation
 from envs import make_vec_env
 from sb3_hgat import HGATSAC
 from sb3_hgat.cli import main
-from sb3_hgat.experiment import DEFAULTS, carry_over, load_hyperparams, play_episode
+from sb3_hgat.experiment import DEFAULTS, ConfigError, carry_over, load_hyperparams, play_episode
 
 TINY = {
     "n_envs": 2,
@@ -158,6 +158,36 @@ def test_help_states_each_default_once(capsys):
     text = " ".join(capsys.readouterr().out.split())
     assert "(default: None)" not in text and "(default: False)" not in text
     assert "(default: the task's, navigation 3, line 5, polygon 4, pursuit 4)" in text
+
+
+def test_a_larger_team_on_its_tasks_recipe_budget_is_told_to_give_more_agent_steps(tmp_path, capsys, monkeypatch):
+    import sb3_hgat.cli as cli
+
+    def stop_before_training(config, *args, **kwargs):
+        raise ConfigError(f"stopped before training {config['n_agents']} agents for {config['timesteps']}")
+
+    monkeypatch.setattr(cli, "train_once", stop_before_training)
+    own_budget = tmp_path / "navigation7.yaml"
+    own_budget.write_text(yaml.safe_dump({"n_agents": 7, "timesteps": 3_000_000}))
+    runs = {
+        ("--n-agents", "7"): True,
+        ("--task", "pursuit", "--n-agents", "6"): True,
+        ("--n-agents", "7", "--timesteps", "3000000"): False,
+        ("--hyperparams", str(own_budget)): False,
+        ("--n-agents", "3"): False,
+        ("--task", "line", "--n-agents", "3"): False,
+    }
+    for argv, noted in runs.items():
+        assert main(["train", *argv, "--out", str(tmp_path / "run")]) == 2
+        err = capsys.readouterr().err
+        assert "stopped before training" in err  # the note comes before the run, which goes ahead
+        assert ("note:" in err) == noted, (argv, err)
+    main(["train", "--n-agents", "7", "--out", str(tmp_path / "run")])
+    note = capsys.readouterr().err.splitlines()[0]
+    assert note == (
+        "sb3-hgat train: note: 450000 agent-steps is navigation's recipe for 3 agents; 7 agents need more "
+        "(navigation with 7: 3M, benchmarks/recipes/navigation7_3m.yaml): give --timesteps"
+    )
 
 
 def test_user_errors_are_one_clear_line(trained, tmp_path, capsys):
