@@ -177,14 +177,13 @@ def test_a_larger_team_on_its_tasks_recipe_budget_is_told_to_give_more_agent_ste
         ("--n-agents", "3"): False,
         ("--task", "line", "--n-agents", "3"): False,
     }
+    errors = {}
     for argv, noted in runs.items():
         assert main(["train", *argv, "--out", str(tmp_path / "run")]) == 2
-        err = capsys.readouterr().err
-        assert "stopped before training" in err  # the note comes before the run, which goes ahead
-        assert ("note:" in err) == noted, (argv, err)
-    main(["train", "--n-agents", "7", "--out", str(tmp_path / "run")])
-    note = capsys.readouterr().err.splitlines()[0]
-    assert note == (
+        errors[argv] = capsys.readouterr().err
+        assert "stopped before training" in errors[argv]  # the note comes before the run, which goes ahead
+        assert ("note:" in errors[argv]) == noted, (argv, errors[argv])
+    assert errors["--n-agents", "7"].splitlines()[0] == (
         "sb3-hgat train: note: 450000 agent-steps is navigation's recipe for 3 agents; 7 agents need more "
         "(navigation with 7: 3M, benchmarks/recipes/navigation7_3m.yaml): give --timesteps"
     )
