@@ -131,6 +131,7 @@ def cmd_curriculum(args: argparse.Namespace) -> None:
         not args.no_progress_bar,
         args.verbose,
         on_stage=lambda name, result: print(f"{name}: {report(result)}"),
+        compare=not args.no_compare,
     )
 
 
@@ -238,6 +239,11 @@ def build_parser() -> argparse.ArgumentParser:
     curriculum.add_argument("--seed", type=int, help="seed")
     curriculum.add_argument("--hyperparams", help="YAML file of settings")
     curriculum.add_argument("--out", default="runs/curriculum", help="output folder")
+    curriculum.add_argument(
+        "--no-compare",
+        action="store_true",
+        help="skip the from-scratch run on the last team size (it costs as many agent-steps as all the stages)",
+    )
     curriculum.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
     curriculum.add_argument(
         "--verbose", action="store_const", const=1, default=0, help="print SB3's training table too"

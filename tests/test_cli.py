@@ -152,6 +152,15 @@ def test_curriculum_carries_the_weights_across_team_sizes(tmp_path, tiny_yaml):
     assert HGATSAC.load(out / "stage-4" / "model.zip").n_agents == 4
 
 
+def test_curriculum_without_the_comparison_trains_only_the_stages(tmp_path, tiny_yaml):
+    out = tmp_path / "curriculum"
+    argv = ["curriculum", "--task", "line", "--stages", "3,4", "--timesteps-per-stage", "400", "--eval-episodes", "4"]
+    assert main([*argv, "--hyperparams", tiny_yaml, "--out", str(out), "--no-progress-bar", "--no-compare"]) == 0
+    report = json.loads((out / "curriculum.json").read_text())
+    assert [row["stage"] for row in report["stages"]] == [3, 4] and "scratch" not in report
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["stage-3", "stage-4"]
+
+
 def test_help_states_each_default_once(capsys):
     with pytest.raises(SystemExit):
         main(["train", "--help"])
