@@ -175,10 +175,8 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
     config["save_replay_buffer"] = True  # what a resumed cell needs to go on unchanged
     adopted_minutes, cpus = 0.0, attempt_cpus(out)
     if kind == "curriculum":  # Table 3: 5 then 10 agents, half the budget each
-        stages = [CURRICULUM_FIRST, n_agents]
-        report = curriculum(
-            config, stages, config["timesteps"] // 2, out, None, progress_bar=False, compare=False, resume=True
-        )
+        stages = [dict(config, n_agents=n) for n in (CURRICULUM_FIRST, n_agents)]
+        report = curriculum(stages, config["timesteps"] // 2, out, None, progress_bar=False, compare=False, resume=True)
         result: dict[str, Any] = {"curriculum": report}
         adopted = [json.loads(p.read_text()) for p in sorted(out.glob("stage-*/adopted.json"))]
         if adopted:

@@ -75,7 +75,7 @@ def cmd_train(args: argparse.Namespace) -> None:
                 "give --timesteps with a larger total to train it further"
             )
     else:
-        config = load_hyperparams(args.hyperparams, args.task, args.algo)
+        config = load_hyperparams(args.hyperparams, args.task, args.algo, args.n_agents)
         for key in SETTINGS[2:-1]:
             value = getattr(args, key)
             if value is not None:
@@ -111,21 +111,29 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         Path(args.json).write_text(json.dumps(result.as_dict(), indent=2))
 
 
-def cmd_curriculum(args: argparse.Namespace) -> None:
-    config = load_hyperparams(args.hyperparams, args.task, args.algo)
+def curriculum_stage(args: argparse.Namespace, n_agents: int | None) -> dict[str, Any]:
+    """A stage's settings: the file's and the defaults for that team size, the command line's on top."""
+    config = load_hyperparams(args.hyperparams, args.task, args.algo, n_agents)
     if args.seed is not None:
         config["seed"] = args.seed
     if args.eval_freq is not None:
         config["eval_freq"] = args.eval_freq
     config["eval_episodes"] = args.eval_episodes
+    return config
+
+
+def cmd_curriculum(args: argparse.Namespace) -> None:
     try:
-        stages = [int(n) for n in args.stages.split(",")]
+        sizes = [int(n) for n in args.stages.split(",")]
     except ValueError as error:
         raise ConfigError(f"--stages must be team sizes separated by commas, like 5,10; got {args.stages!r}") from error
+    recipe = curriculum_stage(args, None)  # the budget is the file's or the task's, for its team size
+    # By default the last team's budget from scratch (the recipe's, scaled by team size, as Table 3's),
+    # shared by the stages: line 5,10 gets 2M agent-steps a stage
+    per_stage = recipe["timesteps"] * sizes[-1] // recipe["n_agents"] // len(sizes)
     curriculum(
-        config,
-        stages,
-        args.timesteps_per_stage or config["timesteps"] // len(stages),
+        [curriculum_stage(args, n) for n in sizes],
+        args.timesteps_per_stage or per_stage,
         Path(args.out),
         args.threshold,
         not args.no_progress_bar,
@@ -232,7 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
     curriculum.add_argument("--stages", default="5,10", help="team sizes, comma separated")
     curriculum.add_argument("--threshold", type=float, default=0.85, help="success rate that ends a stage")
     curriculum.add_argument(
-        "--timesteps-per-stage", type=int, help="budget of each stage (default: the task's budget over the stages)"
+        "--timesteps-per-stage",
+        type=int,
+        help="budget of each stage (default: the last team's, the task's budget scaled by team size, over the stages)",
     )
     curriculum.add_argument("--eval-episodes", type=int, default=100, help="episodes per evaluation")
     curriculum.add_argument("--eval-freq", type=int, help=f"agent-steps between evaluations (default {d['eval_freq']})")

@@ -158,19 +158,22 @@ def deep_update(base: dict, update: dict) -> dict:
     return out
 
 
-def task_defaults(task: str, algo: str = "hgatsac", shared: bool = False) -> dict[str, Any]:
+def task_defaults(
+    task: str, algo: str = "hgatsac", shared: bool = False, n_agents: int | None = None
+) -> dict[str, Any]:
     """DEFAULTS with ``algo``'s section, and ``task``'s team size and recipe from TASK_DEFAULTS;
-    HGATSAC's own per-task settings on top unless ``shared`` (the settings every method shares)."""
+    HGATSAC's own per-task settings on top unless ``shared`` (the settings every method shares) or
+    ``n_agents`` is another team size than the task's, at which they were not what learned."""
     from envs.tasks import get_task
 
     try:
-        n_agents = get_task(task).default_agents
+        own_agents = get_task(task).default_agents
     except ValueError as error:
         raise ConfigError(str(error)) from error
     algorithm_class(algo)  # a clear error for an unknown one
     base = {**DEFAULTS, "algo": algo, "algorithm": ALGORITHM_DEFAULTS[algo]}
-    config = deep_update(base, {"task": task, "n_agents": n_agents, **TASK_DEFAULTS[task]})
-    if algo == "hgatsac" and not shared:
+    config = deep_update(base, {"task": task, "n_agents": own_agents, **TASK_DEFAULTS[task]})
+    if algo == "hgatsac" and not shared and n_agents in (None, own_agents):
         config = deep_update(config, HGATSAC_TASK_DEFAULTS.get(task, {}))
     return config
 
@@ -188,10 +191,12 @@ def budget_warning(config: dict[str, Any]) -> str | None:
     )
 
 
-def load_hyperparams(path: str | None, task: str | None = None, algo: str | None = None) -> dict[str, Any]:
-    """The defaults of the task and algorithm, updated by a YAML file (a run's hyperparams.yaml or
-    tune's best.yaml). Task and algorithm: the arguments' (the command line's), else the file's,
-    else DEFAULTS'."""
+def load_hyperparams(
+    path: str | None, task: str | None = None, algo: str | None = None, n_agents: int | None = None
+) -> dict[str, Any]:
+    """The defaults of the task, algorithm and team size, updated by a YAML file (a run's
+    hyperparams.yaml or tune's best.yaml). Task, algorithm and team size: the arguments' (the
+    command line's), else the file's, else DEFAULTS' (the task's team)."""
     data: dict[str, Any] = {}
     if path is not None:
         file = Path(path)
@@ -205,7 +210,8 @@ def load_hyperparams(path: str | None, task: str | None = None, algo: str | None
             raise ConfigError(f"{path} has unknown settings {sorted(unknown)}; known: {', '.join(DEFAULTS)}")
     task = task or data.get("task") or DEFAULTS["task"]
     algo = algo or data.get("algo") or DEFAULTS["algo"]
-    return deep_update(task_defaults(task, algo), {**data, "task": task, "algo": algo})
+    config = deep_update(task_defaults(task, algo, n_agents=n_agents or data.get("n_agents")), data)
+    return dict(config, task=task, algo=algo, n_agents=n_agents or config["n_agents"])
 
 
 def algorithm_kwargs(config: dict[str, Any]) -> dict[str, Any]:
@@ -541,8 +547,7 @@ def carry_over(model: Any, env: Any, path: Path) -> Any:
 
 
 def curriculum(
-    config: dict[str, Any],
-    stages: list[int],
+    stages: list[dict[str, Any]],
     timesteps_per_stage: int,
     out: Path,
     threshold: float | None,
@@ -552,15 +557,17 @@ def curriculum(
     compare: bool = True,
     resume: bool = False,
 ) -> dict[str, Any]:
-    """Train stage by stage over growing teams, the weights carried over (a stage ends at its budget
-    or at ``threshold`` S%), then, with ``compare``, spend the whole budget from scratch on the
-    last team size. ``on_stage(name, result)`` hears each result. With ``resume``, finished stages
-    are kept and a killed one goes on from its last checkpoint. Writes and returns curriculum.json."""
+    """Train stage by stage over growing teams (``stages``: each stage's config, its team size
+    included), the weights carried over (a stage ends at its budget or at ``threshold`` S%), then,
+    with ``compare``, spend the whole budget from scratch on the last stage's config.
+    ``on_stage(name, result)`` hears each result. With ``resume``, finished stages are kept and a
+    killed one goes on from its last checkpoint. Writes and returns curriculum.json."""
     if len(stages) < 2:
         raise ConfigError("a curriculum needs at least two team sizes, like 5,10")
     model, rows = None, []
-    for n in stages:
-        stage = dict(config, n_agents=n, timesteps=timesteps_per_stage)
+    for config in stages:
+        n = config["n_agents"]
+        stage = dict(config, timesteps=timesteps_per_stage)
         folder = out / f"stage-{n}"
         if resume and has_finished(folder):  # finished before the kill
             summary = json.loads((folder / "evaluation.json").read_text())
@@ -577,11 +584,12 @@ def curriculum(
         rows.append({"stage": n, **summary})  # with the stage's evaluations (``history``)
     report: dict[str, Any] = {"stages": rows}
     if compare:
-        scratch_config = dict(config, n_agents=stages[-1], timesteps=sum(r["timesteps"] for r in rows))
-        _, scratch, _ = train_once(scratch_config, out / f"scratch-{stages[-1]}", progress_bar, verbose=verbose)
+        scratch_config = dict(stages[-1], timesteps=sum(r["timesteps"] for r in rows))
+        n = scratch_config["n_agents"]
+        _, scratch, _ = train_once(scratch_config, out / f"scratch-{n}", progress_bar, verbose=verbose)
         if on_stage:
-            on_stage(f"from scratch N={stages[-1]}, same {scratch_config['timesteps']} agent-steps", scratch)
-        report["scratch"] = {"n_agents": stages[-1], **scratch.as_dict()}
+            on_stage(f"from scratch N={n}, same {scratch_config['timesteps']} agent-steps", scratch)
+        report["scratch"] = {"n_agents": n, **scratch.as_dict()}
     (out / "curriculum.json").write_text(json.dumps(report, indent=2))
     return report
 

@@ -230,6 +230,51 @@ def test_each_task_brings_its_own_recipe_and_the_yaml_and_command_line_override_
     assert load_hyperparams(str(path), "polygon")["task"] == "polygon"  # the command line wins
 
 
+def test_hgatsacs_half_updates_hold_at_the_tasks_own_team_size_and_a_file_still_wins(tmp_path):
+    def train_freq(*args, **kwargs):
+        return load_hyperparams(*args, **kwargs)["algorithm"]["train_freq"]
+
+    assert train_freq(None, "line") == train_freq(None, "line", n_agents=5) == 2  # measured at 5
+    ten = load_hyperparams(None, "line", n_agents=10)
+    assert ten["n_agents"] == 10 and ten["algorithm"]["train_freq"] == 1  # line 10: every step
+    assert train_freq(None, "navigation", n_agents=7) == 1 and train_freq(None, "navigation", n_agents=3) == 2
+    path = tmp_path / "line10.yaml"
+    path.write_text(yaml.safe_dump({"task": "line", "n_agents": 10}))
+    assert train_freq(str(path)) == 1 and train_freq(str(path), n_agents=5) == 2  # the command line's team
+    path.write_text(yaml.safe_dump({"task": "line", "n_agents": 10, "algorithm": {"train_freq": 2}}))
+    assert train_freq(str(path)) == 2  # the file's own setting wins at any team size
+
+
+def test_train_and_curriculum_take_each_team_sizes_defaults_and_the_curriculum_the_last_teams_budget(
+    tmp_path, monkeypatch, capsys
+):
+    import sb3_hgat.cli as cli
+
+    calls = []
+    monkeypatch.setattr(cli, "curriculum", lambda stages, per_stage, *args, **kwargs: calls.append((stages, per_stage)))
+    out = ["--out", str(tmp_path / "curriculum"), "--no-progress-bar"]
+    assert main(["curriculum", "--task", "line", "--stages", "5,10", *out]) == 0
+    stages, per_stage = calls[-1]
+    assert [(s["n_agents"], s["algorithm"]["train_freq"]) for s in stages] == [(5, 2), (10, 1)]
+    assert per_stage == 2_000_000  # line's 2M at 5 agents is 4M at 10, over two stages: Table 3's
+    assert main(["curriculum", "--task", "line", "--stages", "5,10", "--timesteps-per-stage", "1000", *out]) == 0
+    assert calls[-1][1] == 1000
+    recipe = tmp_path / "navigation.yaml"
+    recipe.write_text(yaml.safe_dump({"timesteps": 300_000}))  # navigation's own team, 3
+    assert main(["curriculum", "--task", "navigation", "--stages", "3,4,6", "--hyperparams", str(recipe), *out]) == 0
+    stages, per_stage = calls[-1]
+    assert [s["algorithm"]["train_freq"] for s in stages] == [2, 1, 1] and per_stage == 300_000 * 6 // 3 // 3
+
+    def stop_before_training(config, *args, **kwargs):
+        raise ConfigError(f"train_freq {config['algorithm']['train_freq']}")
+
+    monkeypatch.setattr(cli, "train_once", stop_before_training)
+    assert main(["train", "--task", "line", "--n-agents", "10"]) == 2
+    assert "train_freq 1" in capsys.readouterr().err
+    assert main(["train", "--task", "line"]) == 2
+    assert "train_freq 2" in capsys.readouterr().err
+
+
 OFF_POLICY = {"learning_starts": 200, "batch_size": 64}
 FLAT_POLICY = {"net_arch": [16], "features_extractor_kwargs": {"embed_dim": 16}}
 

@@ -27,10 +27,8 @@ def base_config(args: argparse.Namespace) -> dict[str, Any]:
     from envs.tasks import get_task
 
     get_task(args.task)  # a clear error for an unknown task, before any study is touched
-    config = load_hyperparams(args.hyperparams, args.task, args.algo)
+    config = load_hyperparams(args.hyperparams, args.task, args.algo, args.n_agents)
     config.update(timesteps=args.timesteps, seed=args.seed, eval_episodes=args.eval_episodes)
-    if args.n_agents is not None:
-        config["n_agents"] = args.n_agents
     if args.n_envs is not None:
         config["n_envs"] = args.n_envs
     return config
