@@ -310,8 +310,9 @@ def task_config(config: dict[str, Any], n_agents: int) -> dict[str, Any]:
     return {"task": config["task"], "n_agents": n_agents, "env_kwargs": config["env_kwargs"], "algo": config["algo"]}
 
 
-def load_model(path: str, env: Any = None):
-    """A model saved by any run (its class read from the file), on ``env`` if given."""
+def load_model(path: str, env: Any = None, **settings: Any):
+    """A model saved by any run (its class read from the file), on ``env`` if given, with
+    ``settings`` (its class's keyword arguments, not its network's) in place of the saved ones."""
     from stable_baselines3.common.save_util import load_from_zip_file
 
     file = Path(path)
@@ -320,7 +321,7 @@ def load_model(path: str, env: Any = None):
     data, _, _ = load_from_zip_file(file, device="cpu", load_data=True)
     algo = (data.get("task_config") or {}).get("algo", "hgatsac")
     try:
-        return algorithm_class(algo).load(file, env=env, device="cpu")
+        return algorithm_class(algo).load(file, env=env, device="cpu", **settings)
     except ValueError as error:
         raise ConfigError(str(error)) from error
 
@@ -538,10 +539,14 @@ def train_once(
     return model, result, summary
 
 
-def carry_over(model: Any, env: Any, path: Path) -> Any:
-    """The same weights on a team of another size: save, then load with the new env."""
+def carry_over(model: Any, env: Any, path: Path, config: dict[str, Any] | None = None) -> Any:
+    """The same weights on a team of another size: save, then load with the new env and, given the
+    next stage's ``config``, its training settings (a loaded model keeps the saved ones otherwise)."""
     model.save(path)
-    moved = load_model(str(path), env=env)
+    settings = (
+        {key: value for key, value in algorithm_kwargs(config).items() if key != "policy_kwargs"} if config else {}
+    )
+    moved = load_model(str(path), env=env, **settings)
     moved.task_config = {**moved.task_config, "n_agents": env.n_agents}
     return moved
 
@@ -575,7 +580,7 @@ def curriculum(
         else:
             killed = resume and has_checkpoints(folder)
             if model is not None and not killed:
-                model = carry_over(model, make_envs(stage, seed=stage["seed"]), out / "carry.zip")
+                model = carry_over(model, make_envs(stage, seed=stage["seed"]), out / "carry.zip", stage)
             model, result, summary = train_once(
                 stage, folder, progress_bar, None if killed else model, threshold, verbose, resume=killed
             )

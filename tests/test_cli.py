@@ -125,8 +125,10 @@ def test_curriculum_carries_the_weights_across_team_sizes(tmp_path, tiny_yaml):
         "MlpPolicy", make_vec_env("line", 3, n_envs=1), seed=0, policy_kwargs=TINY["algorithm"]["policy_kwargs"]
     )
     model.task_config = {"task": "line", "n_agents": 3, "env_kwargs": {}}
-    moved = carry_over(model, make_vec_env("line", 5, n_envs=1), tmp_path / "carry.zip")
+    stage = load_hyperparams(None, "line", n_agents=5)  # line's own team: half the updates
+    moved = carry_over(model, make_vec_env("line", 5, n_envs=1), tmp_path / "carry.zip", stage)
     assert moved.n_agents == 5 and moved.task_config["n_agents"] == 5
+    assert model.train_freq.frequency == 1 and moved.train_freq.frequency == 2  # the next stage's settings
     for a, b in zip(model.policy.parameters(), moved.policy.parameters()):
         torch.testing.assert_close(a, b)
     out = tmp_path / "curriculum"
@@ -150,6 +152,9 @@ def test_curriculum_carries_the_weights_across_team_sizes(tmp_path, tiny_yaml):
     report = json.loads((out / "curriculum.json").read_text())
     assert [row["stage"] for row in report["stages"]] == [3, 4] and report["scratch"]["n_agents"] == 4
     assert HGATSAC.load(out / "stage-4" / "model.zip").n_agents == 4
+    argv[argv.index("3,4")] = "5,6"  # line's own team, then a larger one: each stage trains with its own
+    assert main([*argv, "--no-compare"]) == 0
+    assert [HGATSAC.load(out / f"stage-{n}" / "model.zip").train_freq.frequency for n in (5, 6)] == [2, 1]
 
 
 def test_curriculum_without_the_comparison_trains_only_the_stages(tmp_path, tiny_yaml):
