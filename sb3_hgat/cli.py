@@ -112,8 +112,11 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
 
 
 def curriculum_stage(args: argparse.Namespace, n_agents: int | None) -> dict[str, Any]:
-    """A stage's settings: the file's and the defaults for that team size, the command line's on top."""
-    config = load_hyperparams(args.hyperparams, args.task, args.algo, n_agents)
+    """A stage's settings: the file's and the defaults for that team size, the command line's on
+    top. Every stage takes the settings all methods share (an update every VecEnv step), not
+    HGATSAC's half updates at the task's own team size: on line 5 -> 10 a first stage trained with
+    half the updates carried over worse (benchmarks/results/curriculum_line10.md)."""
+    config = load_hyperparams(args.hyperparams, args.task, args.algo, n_agents, shared=True)
     if args.seed is not None:
         config["seed"] = args.seed
     if args.eval_freq is not None:
@@ -238,7 +241,12 @@ def build_parser() -> argparse.ArgumentParser:
     curriculum.add_argument("--task", default="line", help="task")
     curriculum.add_argument("--algo", help=f"{algos} (default {d['algo']})")
     curriculum.add_argument("--stages", default="5,10", help="team sizes, comma separated")
-    curriculum.add_argument("--threshold", type=float, default=0.85, help="success rate that ends a stage")
+    curriculum.add_argument(
+        "--threshold",
+        type=float,
+        help="success rate that ends a stage early (default: none, each stage spends its budget; "
+        "line 5 stopped at 0.85 carried over worse)",
+    )
     curriculum.add_argument(
         "--timesteps-per-stage",
         type=int,

@@ -192,11 +192,16 @@ def budget_warning(config: dict[str, Any]) -> str | None:
 
 
 def load_hyperparams(
-    path: str | None, task: str | None = None, algo: str | None = None, n_agents: int | None = None
+    path: str | None,
+    task: str | None = None,
+    algo: str | None = None,
+    n_agents: int | None = None,
+    shared: bool = False,
 ) -> dict[str, Any]:
-    """The defaults of the task, algorithm and team size, updated by a YAML file (a run's
-    hyperparams.yaml or tune's best.yaml). Task, algorithm and team size: the arguments' (the
-    command line's), else the file's, else DEFAULTS' (the task's team)."""
+    """The defaults of the task, algorithm and team size (``shared``: without HGATSAC's own, as
+    ``task_defaults``), updated by a YAML file (a run's hyperparams.yaml or tune's best.yaml).
+    Task, algorithm and team size: the arguments' (the command line's), else the file's, else
+    DEFAULTS' (the task's team)."""
     data: dict[str, Any] = {}
     if path is not None:
         file = Path(path)
@@ -210,7 +215,7 @@ def load_hyperparams(
             raise ConfigError(f"{path} has unknown settings {sorted(unknown)}; known: {', '.join(DEFAULTS)}")
     task = task or data.get("task") or DEFAULTS["task"]
     algo = algo or data.get("algo") or DEFAULTS["algo"]
-    config = deep_update(task_defaults(task, algo, n_agents=n_agents or data.get("n_agents")), data)
+    config = deep_update(task_defaults(task, algo, shared, n_agents or data.get("n_agents")), data)
     return dict(config, task=task, algo=algo, n_agents=n_agents or config["n_agents"])
 
 

@@ -152,9 +152,6 @@ def test_curriculum_carries_the_weights_across_team_sizes(tmp_path, tiny_yaml):
     report = json.loads((out / "curriculum.json").read_text())
     assert [row["stage"] for row in report["stages"]] == [3, 4] and report["scratch"]["n_agents"] == 4
     assert HGATSAC.load(out / "stage-4" / "model.zip").n_agents == 4
-    argv[argv.index("3,4")] = "5,6"  # line's own team, then a larger one: each stage trains with its own
-    assert main([*argv, "--no-compare"]) == 0
-    assert [HGATSAC.load(out / f"stage-{n}" / "model.zip").train_freq.frequency for n in (5, 6)] == [2, 1]
 
 
 def test_curriculum_without_the_comparison_trains_only_the_stages(tmp_path, tiny_yaml):
@@ -250,7 +247,7 @@ def test_hgatsacs_half_updates_hold_at_the_tasks_own_team_size_and_a_file_still_
     assert train_freq(str(path)) == 2  # the file's own setting wins at any team size
 
 
-def test_train_and_curriculum_take_each_team_sizes_defaults_and_the_curriculum_the_last_teams_budget(
+def test_train_takes_its_team_sizes_defaults_and_a_curriculum_every_step_on_the_last_teams_budget(
     tmp_path, monkeypatch, capsys
 ):
     import sb3_hgat.cli as cli
@@ -260,7 +257,7 @@ def test_train_and_curriculum_take_each_team_sizes_defaults_and_the_curriculum_t
     out = ["--out", str(tmp_path / "curriculum"), "--no-progress-bar"]
     assert main(["curriculum", "--task", "line", "--stages", "5,10", *out]) == 0
     stages, per_stage = calls[-1]
-    assert [(s["n_agents"], s["algorithm"]["train_freq"]) for s in stages] == [(5, 2), (10, 1)]
+    assert [(s["n_agents"], s["algorithm"]["train_freq"]) for s in stages] == [(5, 1), (10, 1)]
     assert per_stage == 2_000_000  # line's 2M at 5 agents is 4M at 10, over two stages: Table 3's
     assert main(["curriculum", "--task", "line", "--stages", "5,10", "--timesteps-per-stage", "1000", *out]) == 0
     assert calls[-1][1] == 1000
@@ -268,7 +265,10 @@ def test_train_and_curriculum_take_each_team_sizes_defaults_and_the_curriculum_t
     recipe.write_text(yaml.safe_dump({"timesteps": 300_000}))  # navigation's own team, 3
     assert main(["curriculum", "--task", "navigation", "--stages", "3,4,6", "--hyperparams", str(recipe), *out]) == 0
     stages, per_stage = calls[-1]
-    assert [s["algorithm"]["train_freq"] for s in stages] == [2, 1, 1] and per_stage == 300_000 * 6 // 3 // 3
+    assert [s["algorithm"]["train_freq"] for s in stages] == [1, 1, 1] and per_stage == 300_000 * 6 // 3 // 3
+    recipe.write_text(yaml.safe_dump({"timesteps": 300_000, "algorithm": {"train_freq": 2}}))
+    assert main(["curriculum", "--task", "navigation", "--stages", "3,4", "--hyperparams", str(recipe), *out]) == 0
+    assert [s["algorithm"]["train_freq"] for s in calls[-1][0]] == [2, 2]  # the file's own setting wins
 
     def stop_before_training(config, *args, **kwargs):
         raise ConfigError(f"train_freq {config['algorithm']['train_freq']}")
