@@ -118,7 +118,11 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
 # half the updates buy the budget's end sooner; every step gave the shorter MEL (line 10.6 against
 # 11.5, polygon 9.2 against 10.3). Pursuit keeps every step: with half the updates it was behind per
 # minute on one CPU (at 20 min 69-85 % against 89 %), level on another, and ended lower (89.4 ± 3.4
-# over five runs against 94.3 ± 2.1 over three).
+# over five runs against 94.3 ± 2.1 over three). They hold at the task's own team size, where they
+# were measured; other sizes update every step (``task_defaults``' ``n_agents``), as the larger
+# teams' recipes and the tables were measured: navigation 7 with half the updates learned far less
+# per agent-step (3.3 against 28.3 % at 1.5M, level per minute; update_size.md), and line 10 from a
+# half-updates line-5 policy fell from 47 % to 0 % (curriculum_line10.md).
 HGATSAC_TASK_DEFAULTS: dict[str, dict[str, Any]] = {
     "navigation": {"algorithm": {"train_freq": 2}},
     "line": {"algorithm": {"train_freq": 2}},
