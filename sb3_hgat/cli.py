@@ -29,6 +29,7 @@ from sb3_hgat.experiment import (
     make_eval_envs,
     play_episode,
     task_defaults,
+    team_budget,
     train_once,
 )
 
@@ -130,10 +131,9 @@ def cmd_curriculum(args: argparse.Namespace) -> None:
         sizes = [int(n) for n in args.stages.split(",")]
     except ValueError as error:
         raise ConfigError(f"--stages must be team sizes separated by commas, like 5,10; got {args.stages!r}") from error
-    recipe = curriculum_stage(args, None)  # the budget is the file's or the task's, for its team size
-    # By default the last team's budget from scratch (the recipe's, scaled by team size, as Table 3's),
-    # shared by the stages: line 5,10 gets 2M agent-steps a stage
-    per_stage = recipe["timesteps"] * sizes[-1] // recipe["n_agents"] // len(sizes)
+    recipe = load_hyperparams(args.hyperparams, args.task, args.algo)  # the budget, for its own team size
+    # By default the last team's budget from scratch, shared by the stages: line 5,10 gets 2M a stage
+    per_stage = team_budget(recipe["timesteps"], recipe["n_agents"], sizes[-1]) // len(sizes)
     curriculum(
         [curriculum_stage(args, n) for n in sizes],
         args.timesteps_per_stage or per_stage,

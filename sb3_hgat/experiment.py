@@ -182,6 +182,12 @@ def task_defaults(
     return config
 
 
+def team_budget(timesteps: int, from_agents: int, to_agents: int) -> int:
+    """A budget of ``from_agents`` agents scaled to ``to_agents`` at the same number of episodes
+    (agent-steps grow with the team): Table 3's and the laptop grid's rule."""
+    return timesteps * to_agents // from_agents
+
+
 def budget_warning(config: dict[str, Any]) -> str | None:
     """Why ``config``'s budget may be too small, or None: it is the task's recipe budget, measured
     at the task's team size, kept for a larger team (navigation: 0 % at 7 agents after 450 000)."""
