@@ -79,9 +79,9 @@ def budget_overrides(budget: str, algo: str, n_agents: int, task_budget: int, ta
         algorithm = {"n_steps": 32, "batch_size": 64} if algo == "ppo" else off_policy
         return {"timesteps": 600, "n_envs": 2, "eval_episodes": 4, "eval_freq": 300, "algorithm": algorithm}
     if budget == "laptop":
-        from sb3_hgat.experiment import team_budget
+        from sb3_hgat.experiment import scale_to_team
 
-        return {"timesteps": team_budget(task_budget, task_agents, n_agents)}
+        return {"timesteps": scale_to_team(task_budget, task_agents, n_agents)}
     if budget == "paper":
         return {"timesteps": 50_000 * 25 * n_agents, "eval_freq": 250_000, "algorithm": {"batch_size": 1024}}
     raise ValueError(f"budget must be smoke, laptop or paper, got {budget!r}")

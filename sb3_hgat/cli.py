@@ -28,8 +28,8 @@ from sb3_hgat.experiment import (
     make_envs,
     make_eval_envs,
     play_episode,
+    scale_to_team,
     task_defaults,
-    team_budget,
     train_once,
 )
 
@@ -112,12 +112,18 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         Path(args.json).write_text(json.dumps(result.as_dict(), indent=2))
 
 
-def curriculum_stage(args: argparse.Namespace, n_agents: int | None) -> dict[str, Any]:
+def curriculum_stage(args: argparse.Namespace, n_agents: int, recipe: dict[str, Any]) -> dict[str, Any]:
     """A stage's settings: the file's and the defaults for that team size, the command line's on
-    top. Every stage takes the settings all methods share (an update every VecEnv step), not
-    HGATSAC's half updates at the task's own team size: on line 5 -> 10 a first stage trained with
-    half the updates carried over worse (benchmarks/results/curriculum_line10.md)."""
+    top, and a batch of as many whole teams as the ``recipe``'s (its batch at its own team size).
+    Every stage takes the settings all methods share (an update every VecEnv step), not HGATSAC's
+    half updates at the task's own team size: on line 5 -> 10 a first stage trained with half the
+    updates carried over worse. Stage 10 on the 256 agent rows that hold 51 teams at 5 agents (25 at
+    10) ended at 89 / 0 / 100 %, one critic diverging; on 512 rows, 51 teams, at 100 / 100 / 100 %
+    (benchmarks/results/curriculum_line10.md)."""
     config = load_hyperparams(args.hyperparams, args.task, args.algo, n_agents, shared=True)
+    batch = recipe["algorithm"].get("batch_size")
+    if batch is not None:
+        config["algorithm"]["batch_size"] = scale_to_team(batch, recipe["n_agents"], n_agents)
     if args.seed is not None:
         config["seed"] = args.seed
     if args.eval_freq is not None:
@@ -131,11 +137,12 @@ def cmd_curriculum(args: argparse.Namespace) -> None:
         sizes = [int(n) for n in args.stages.split(",")]
     except ValueError as error:
         raise ConfigError(f"--stages must be team sizes separated by commas, like 5,10; got {args.stages!r}") from error
-    recipe = load_hyperparams(args.hyperparams, args.task, args.algo)  # the budget, for its own team size
+    # the budget and the batch for the recipe's own team size
+    recipe = load_hyperparams(args.hyperparams, args.task, args.algo, shared=True)
     # By default the last team's budget from scratch, shared by the stages: line 5,10 gets 2M a stage
-    per_stage = team_budget(recipe["timesteps"], recipe["n_agents"], sizes[-1]) // len(sizes)
+    per_stage = scale_to_team(recipe["timesteps"], recipe["n_agents"], sizes[-1]) // len(sizes)
     curriculum(
-        [curriculum_stage(args, n) for n in sizes],
+        [curriculum_stage(args, n, recipe) for n in sizes],
         args.timesteps_per_stage or per_stage,
         Path(args.out),
         args.threshold,
@@ -240,7 +247,12 @@ def build_parser() -> argparse.ArgumentParser:
     curriculum = sub.add_parser("curriculum", help="train stage by stage over growing teams", formatter_class=fmt)
     curriculum.add_argument("--task", default="line", help="task")
     curriculum.add_argument("--algo", help=f"{algos} (default {d['algo']})")
-    curriculum.add_argument("--stages", default="5,10", help="team sizes, comma separated")
+    curriculum.add_argument(
+        "--stages",
+        default="5,10",
+        help="team sizes, comma separated; each stage's batch holds as many whole teams as the settings' batch "
+        "at their own team size (line: 256 agent rows at 5 agents, 512 at 10)",
+    )
     curriculum.add_argument(
         "--threshold",
         type=float,

@@ -182,10 +182,11 @@ def task_defaults(
     return config
 
 
-def team_budget(timesteps: int, from_agents: int, to_agents: int) -> int:
-    """A budget of ``from_agents`` agents scaled to ``to_agents`` at the same number of episodes
-    (agent-steps grow with the team): Table 3's and the laptop grid's rule."""
-    return timesteps * to_agents // from_agents
+def scale_to_team(agent_rows: int, from_agents: int, to_agents: int) -> int:
+    """A number of agent rows for a team of ``from_agents`` scaled to ``to_agents`` at the same
+    number of teams: a budget at the same number of episodes (Table 3's and the laptop grid's rule),
+    a batch at the same number of whole teams (the curriculum's)."""
+    return agent_rows * to_agents // from_agents
 
 
 def budget_warning(config: dict[str, Any]) -> str | None:

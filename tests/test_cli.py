@@ -247,7 +247,7 @@ def test_hgatsacs_half_updates_hold_at_the_tasks_own_team_size_and_a_file_still_
     assert train_freq(str(path)) == 2  # the file's own setting wins at any team size
 
 
-def test_train_takes_its_team_sizes_defaults_and_a_curriculum_every_step_on_the_last_teams_budget(
+def test_train_takes_its_team_sizes_defaults_and_a_curriculum_every_step_on_the_last_teams_budget_and_teams_per_batch(
     tmp_path, monkeypatch, capsys
 ):
     import sb3_hgat.cli as cli
@@ -258,6 +258,7 @@ def test_train_takes_its_team_sizes_defaults_and_a_curriculum_every_step_on_the_
     assert main(["curriculum", "--task", "line", "--stages", "5,10", *out]) == 0
     stages, per_stage = calls[-1]
     assert [(s["n_agents"], s["algorithm"]["train_freq"]) for s in stages] == [(5, 1), (10, 1)]
+    assert [s["algorithm"]["batch_size"] for s in stages] == [256, 512]  # 51 teams at every stage
     assert per_stage == 2_000_000  # line's 2M at 5 agents is 4M at 10, over two stages: Table 3's
     assert main(["curriculum", "--task", "line", "--stages", "5,10", "--timesteps-per-stage", "1000", *out]) == 0
     assert calls[-1][1] == 1000
@@ -266,9 +267,11 @@ def test_train_takes_its_team_sizes_defaults_and_a_curriculum_every_step_on_the_
     assert main(["curriculum", "--task", "navigation", "--stages", "3,4,6", "--hyperparams", str(recipe), *out]) == 0
     stages, per_stage = calls[-1]
     assert [s["algorithm"]["train_freq"] for s in stages] == [1, 1, 1] and per_stage == 300_000 * 6 // 3 // 3
-    recipe.write_text(yaml.safe_dump({"timesteps": 300_000, "algorithm": {"train_freq": 2}}))
+    assert [s["algorithm"]["batch_size"] for s in stages] == [256, 341, 512]
+    recipe.write_text(yaml.safe_dump({"timesteps": 300_000, "algorithm": {"train_freq": 2, "batch_size": 90}}))
     assert main(["curriculum", "--task", "navigation", "--stages", "3,4", "--hyperparams", str(recipe), *out]) == 0
     assert [s["algorithm"]["train_freq"] for s in calls[-1][0]] == [2, 2]  # the file's own setting wins
+    assert [s["algorithm"]["batch_size"] for s in calls[-1][0]] == [90, 120]  # the file's batch, for 3 agents
 
     def stop_before_training(config, *args, **kwargs):
         raise ConfigError(f"train_freq {config['algorithm']['train_freq']}")
