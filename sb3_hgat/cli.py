@@ -118,8 +118,8 @@ def curriculum_stage(args: argparse.Namespace, n_agents: int, recipe: dict[str, 
     Every stage takes the settings all methods share (an update every VecEnv step), not HGATSAC's
     half updates at the task's own team size: on line 5 -> 10 a first stage trained with half the
     updates carried over worse. Stage 10 on the 256 agent rows that hold 51 teams at 5 agents (25 at
-    10) ended at 89 / 0 / 100 %, one critic diverging; on 512 rows, 51 teams, at 100 / 100 / 100 %
-    (benchmarks/results/curriculum_line10.md)."""
+    10) ended at 89 / 0 / 100 / 96 / 100 % (seeds 0-4), one critic diverging; on 512 rows, 51 teams,
+    at 100 % on every seed (benchmarks/results/curriculum_line10.md)."""
     config = load_hyperparams(args.hyperparams, args.task, args.algo, n_agents, shared=True)
     batch = recipe["algorithm"].get("batch_size")
     if batch is not None:
