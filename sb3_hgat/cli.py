@@ -22,13 +22,13 @@ from sb3_hgat.experiment import (
     ConfigError,
     budget_warning,
     curriculum,
+    curriculum_stages,
     has_finished,
     load_for_task,
     load_hyperparams,
     make_envs,
     make_eval_envs,
     play_episode,
-    scale_to_team,
     task_defaults,
     train_once,
 )
@@ -112,37 +112,19 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
         Path(args.json).write_text(json.dumps(result.as_dict(), indent=2))
 
 
-def curriculum_stage(args: argparse.Namespace, n_agents: int, recipe: dict[str, Any]) -> dict[str, Any]:
-    """A stage's settings: the file's and the defaults for that team size, the command line's on
-    top, and a batch of as many whole teams as the ``recipe``'s (its batch at its own team size).
-    Every stage takes the settings all methods share (an update every VecEnv step), not HGATSAC's
-    half updates at the task's own team size: on line 5 -> 10 a first stage trained with half the
-    updates carried over worse. Stage 10 on the 256 agent rows that hold 51 teams at 5 agents (25 at
-    10) ended at 89 / 0 / 100 / 96 / 100 % (seeds 0-4), one critic diverging; on 512 rows, 51 teams,
-    at 100 % on every seed (benchmarks/results/curriculum_line10.md)."""
-    config = load_hyperparams(args.hyperparams, args.task, args.algo, n_agents, shared=True)
-    batch = recipe["algorithm"].get("batch_size")
-    if batch is not None:
-        config["algorithm"]["batch_size"] = scale_to_team(batch, recipe["n_agents"], n_agents)
-    if args.seed is not None:
-        config["seed"] = args.seed
-    if args.eval_freq is not None:
-        config["eval_freq"] = args.eval_freq
-    config["eval_episodes"] = args.eval_episodes
-    return config
-
-
 def cmd_curriculum(args: argparse.Namespace) -> None:
     try:
         sizes = [int(n) for n in args.stages.split(",")]
     except ValueError as error:
         raise ConfigError(f"--stages must be team sizes separated by commas, like 5,10; got {args.stages!r}") from error
-    # the budget and the batch for the recipe's own team size
-    recipe = load_hyperparams(args.hyperparams, args.task, args.algo, shared=True)
-    # By default the last team's budget from scratch, shared by the stages: line 5,10 gets 2M a stage
-    per_stage = scale_to_team(recipe["timesteps"], recipe["n_agents"], sizes[-1]) // len(sizes)
+    settings: dict[str, Any] = {"eval_episodes": args.eval_episodes}
+    if args.seed is not None:
+        settings["seed"] = args.seed
+    if args.eval_freq is not None:
+        settings["eval_freq"] = args.eval_freq
+    stages, per_stage = curriculum_stages(sizes, args.task, args.algo, args.hyperparams, **settings)
     curriculum(
-        [curriculum_stage(args, n, recipe) for n in sizes],
+        stages,
         args.timesteps_per_stage or per_stage,
         Path(args.out),
         args.threshold,

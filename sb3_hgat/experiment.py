@@ -567,6 +567,45 @@ def carry_over(model: Any, env: Any, path: Path, config: dict[str, Any] | None =
     return moved
 
 
+def curriculum_stages(
+    sizes: list[int],
+    task: str | None = None,
+    algo: str | None = None,
+    hyperparams: str | None = None,
+    **settings: Any,
+) -> tuple[list[dict[str, Any]], int]:
+    """The curriculum's default stages over team ``sizes`` and their budget per stage, for
+    :func:`curriculum` (``sb3-hgat curriculum`` runs these):
+
+    - every stage on the settings all methods share (an update every VecEnv step), not HGATSAC's
+      half updates at the task's own team size: on line 5 -> 10 a first stage trained with half
+      the updates carried over worse;
+    - each stage's batch holds as many whole teams as the recipe's batch at the recipe's team size
+      (line: 256 agent rows at 5 agents, 512 at 10). On 256 rows, stage 10 of line ended at
+      89 / 0 / 100 / 96 / 100 % (seeds 0-4, one critic diverging); on 512, at 100 % on every seed
+      (benchmarks/results/curriculum_line10.md);
+    - the budget the last team would get from scratch, split over the stages (Table 3's rule:
+      line 5, 10 gets 2M a stage).
+
+    The recipe is the task's defaults with ``hyperparams`` (a YAML file) on top; ``settings``
+    (``seed``, ``eval_freq``, ``eval_episodes``...) override every stage's top-level settings.
+    """
+    if len(sizes) < 2:
+        raise ConfigError(f"a curriculum needs at least two team sizes, like 5,10; got {sizes}")
+    unknown = set(settings) - set(DEFAULTS)
+    if unknown:
+        raise ConfigError(f"unknown settings {sorted(unknown)}; known: {', '.join(DEFAULTS)}")
+    recipe = load_hyperparams(hyperparams, task, algo, shared=True)
+    batch = recipe["algorithm"].get("batch_size")
+    stages = []
+    for n in sizes:
+        config = dict(load_hyperparams(hyperparams, task, algo, n, shared=True), **settings)
+        if batch is not None:
+            config["algorithm"]["batch_size"] = scale_to_team(batch, recipe["n_agents"], n)
+        stages.append(config)
+    return stages, scale_to_team(recipe["timesteps"], recipe["n_agents"], sizes[-1]) // len(sizes)
+
+
 def curriculum(
     stages: list[dict[str, Any]],
     timesteps_per_stage: int,

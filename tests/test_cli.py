@@ -283,6 +283,22 @@ def test_train_takes_its_team_sizes_defaults_and_a_curriculum_every_step_on_the_
     assert "train_freq 2" in capsys.readouterr().err
 
 
+def test_curriculum_stages_give_python_callers_the_commands_defaults(tmp_path):
+    from sb3_hgat.experiment import curriculum_stages
+
+    stages, per_stage = curriculum_stages([5, 10], "line", seed=3, eval_freq=10_000)
+    assert [(s["n_agents"], s["algorithm"]["train_freq"], s["algorithm"]["batch_size"]) for s in stages] == [
+        (5, 1, 256),
+        (10, 1, 512),
+    ]
+    assert per_stage == 2_000_000 and all(s["seed"] == 3 and s["eval_freq"] == 10_000 for s in stages)
+    assert curriculum_stages([5, 10], "line")[0][0]["seed"] == DEFAULTS["seed"]  # nothing kept from the call above
+    with pytest.raises(ConfigError, match="at least two team sizes"):
+        curriculum_stages([5], "line")
+    with pytest.raises(ConfigError, match=r"unknown settings \['batch'\]"):
+        curriculum_stages([5, 10], "line", batch=512)
+
+
 OFF_POLICY = {"learning_starts": 200, "batch_size": 64}
 FLAT_POLICY = {"net_arch": [16], "features_extractor_kwargs": {"embed_dim": 16}}
 
