@@ -238,7 +238,12 @@ def profile_table(steps: int, batch_size: int = 1024, n_agents: int = 3) -> str:
 
 
 def machine() -> str:
-    return f"{cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+    """The CPU, with the widest vector unit torch uses on it: two machines may share a model name
+    ("AMD EPYC") and differ in it, and a table section is kept per machine."""
+    import torch
+
+    capability = torch.backends.cpu.get_cpu_capability()
+    return f"{cpu_model()} ({capability}), {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
 def main(argv: list[str] | None = None) -> None:
