@@ -1,4 +1,6 @@
 import json
+import re
+from pathlib import Path
 
 import pytest
 
@@ -49,3 +51,20 @@ def test_a_seed_is_timed_evaluated_and_kept(tmp_path, monkeypatch):
     quick_start.main(["--snippet", "recipe", "--seeds", "0", "1", "--out", str(out)])
     with pytest.raises(AssertionError, match="ran again"):
         quick_start.main(["--snippet", "recipe", "--seeds", "2", "--out", str(out)])
+
+
+def test_the_readmes_quick_start_runs_and_is_the_benchmarked_snippet(tmp_path, monkeypatch):
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    code = re.search(r"## Quick start\n\n```python\n(.*?)```", readme, re.S).group(1)
+    assert "model.learn(450_000, progress_bar=True)" in code
+    monkeypatch.chdir(tmp_path)  # it saves nav3.zip
+    trained: dict = {}
+    exec(
+        code.replace("model.learn(450_000, progress_bar=True)", "trained['model'] = model.learn(300)"),
+        {"trained": trained},
+    )
+    benchmarked = quick_start.recipe_model(0, **quick_start.RECIPE_ENV)
+    assert policy_settings(trained["model"]) == policy_settings(benchmarked)
+    for name in SETTINGS:
+        assert getattr(trained["model"], name) == getattr(benchmarked, name), name
+    assert (tmp_path / "nav3.zip").is_file()
