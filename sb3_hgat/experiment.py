@@ -587,8 +587,9 @@ def curriculum_stages(
     - the budget the last team would get from scratch, split over the stages (Table 3's rule:
       line 5, 10 gets 2M a stage).
 
-    The recipe is the task's defaults with ``hyperparams`` (a YAML file) on top; ``settings``
-    (``seed``, ``eval_freq``, ``eval_episodes``...) override every stage's top-level settings.
+    The recipe is the task's defaults with ``hyperparams`` (a YAML file) on top. ``settings`` go on
+    top of every stage as given, a dict merged into its section: ``seed=1``, ``eval_freq=...``, or
+    ``algorithm={"batch_size": 512}`` to hold one batch at every stage.
     """
     if len(sizes) < 2:
         raise ConfigError(f"a curriculum needs at least two team sizes, like 5,10; got {sizes}")
@@ -599,10 +600,10 @@ def curriculum_stages(
     batch = recipe["algorithm"].get("batch_size")
     stages = []
     for n in sizes:
-        config = dict(load_hyperparams(hyperparams, task, algo, n, shared=True), **settings)
+        config = load_hyperparams(hyperparams, task, algo, n, shared=True)
         if batch is not None:
             config["algorithm"]["batch_size"] = scale_to_team(batch, recipe["n_agents"], n)
-        stages.append(config)
+        stages.append(deep_update(config, settings))
     return stages, scale_to_team(recipe["timesteps"], recipe["n_agents"], sizes[-1]) // len(sizes)
 
 

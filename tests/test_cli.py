@@ -293,6 +293,9 @@ def test_curriculum_stages_give_python_callers_the_commands_defaults(tmp_path):
     ]
     assert per_stage == 2_000_000 and all(s["seed"] == 3 and s["eval_freq"] == 10_000 for s in stages)
     assert curriculum_stages([5, 10], "line")[0][0]["seed"] == DEFAULTS["seed"]  # nothing kept from the call above
+    held, _ = curriculum_stages([5, 10], "line", algorithm={"batch_size": 300, "learning_rate": 5e-4})
+    assert [(s["algorithm"]["batch_size"], s["algorithm"]["train_freq"]) for s in held] == [(300, 1), (300, 1)]
+    assert held[0]["algorithm"] is not held[1]["algorithm"] and held[1]["algorithm"]["learning_rate"] == 5e-4
     with pytest.raises(ConfigError, match="at least two team sizes"):
         curriculum_stages([5], "line")
     with pytest.raises(ConfigError, match=r"unknown settings \['batch'\]"):
