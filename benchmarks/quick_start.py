@@ -1,13 +1,14 @@
-"""The README's quick start over seeds: what a user gets from its two snippets.
+"""The README's quick start, and HGATSAC on its bare defaults, over seeds: what a user gets.
 
     python -m benchmarks.quick_start [--snippet defaults recipe] [--seeds 0 1 2]
     # -> benchmarks/results/quick_start.json
 
-``defaults``: ``HGATSAC("MlpPolicy", env).learn(200_000)`` on ``make_vec_env("navigation", 3)``,
-HGATSAC's own defaults (the paper's sizes: 128-dim HGAT, 4 heads, batches of 1024 agent rows, an
-update every step) and MPE2's action. ``recipe``: the same call with ``sb3-hgat train``'s settings
-written out (the main job's: force action, success bonus, 64-dim HGAT, batches of 256, an update
-every second step, 450 000 agent-steps). Each seed's snippet is timed whole, on one torch thread,
+``recipe``: the quick start's snippet, ``sb3-hgat train``'s settings written out (the main job's:
+force action, success bonus, 64-dim HGAT, batches of 256, an update every second step, 450 000
+agent-steps). ``defaults``: ``HGATSAC("MlpPolicy", env).learn(200_000)`` on
+``make_vec_env("navigation", 3)``, HGATSAC's own defaults (the paper's sizes: 128-dim HGAT, 4
+heads, batches of 1024 agent rows, an update every step) and MPE2's action and reward (the
+README's quick start before December 2026). Each seed's snippet is timed whole, on one torch thread,
 and its final model evaluated on 100 held-out games (seeds 10000+, as ``sb3-hgat train`` does). A
 seed the results already hold is not run again.
 """
@@ -30,7 +31,7 @@ RECIPE_POLICY = {"net_arch": [64, 64], "features_extractor_kwargs": {"embed_dim"
 
 
 def defaults_model(seed: int, **env_kwargs: Any) -> Any:
-    """The quick start's first snippet, before ``learn``: HGATSAC's defaults."""
+    """HGATSAC on its own defaults, before ``learn``."""
     from envs import make_vec_env
     from sb3_hgat import HGATSAC
 
@@ -39,7 +40,7 @@ def defaults_model(seed: int, **env_kwargs: Any) -> Any:
 
 
 def recipe_model(seed: int, **env_kwargs: Any) -> Any:
-    """The quick start's second snippet, before ``learn``: ``sb3-hgat train``'s settings written out."""
+    """The quick start's snippet, before ``learn``: ``sb3-hgat train``'s settings written out."""
     from envs import make_vec_env
     from sb3_hgat import HGATSAC
 
