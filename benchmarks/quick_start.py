@@ -93,7 +93,7 @@ def held(out: Path, snippet: str) -> dict[int, dict[str, Any]]:
 def record(out: Path, snippet: str, run: dict[str, Any]) -> None:
     """Add ``run`` to ``out``, re-read first: several commands may run seeds side by side."""
     results = json.loads(out.read_text()) if out.is_file() else {}
-    runs = {**held(out, snippet), run["seed"]: run}
+    runs = {kept["seed"]: kept for kept in results.get(snippet, {}).get("runs", [])} | {run["seed"]: run}
     results[snippet] = summary([runs[seed] for seed in sorted(runs)])
     out.write_text(json.dumps(results, indent=2) + "\n")
 
