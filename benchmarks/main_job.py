@@ -67,7 +67,7 @@ def seed_record(folder: Path, seed: int) -> dict:
     if "chosen_checkpoint" not in evaluation and (folder / "selection.json").is_file():  # benchmarks.checkpoints'
         evaluation["chosen_checkpoint"] = json.loads((folder / "selection.json").read_text())
     # what the seed trained with, from its own settings: the command line alone goes stale when
-    # a default changes (an every-step run of `--task line` reads as half the updates now)
+    # a default changes (a half-updates run of `--task line` reads as every step now)
     settings = yaml.safe_load((folder / "hyperparams.yaml").read_text())
     minutes, cpus = written_wall_clock(folder)
     run = {"seed": seed, "command_minutes": round(minutes, 2), "cpus": cpus}

@@ -109,14 +109,14 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
 }
 # HGATSAC's own departures from the settings every method shares, per task: `sb3-hgat train`'s
 # defaults, not the comparison's (benchmarks.paper's tables give every method the shared settings,
-# the paper's "identical training settings"). Navigation, line and polygon update every second
-# VecEnv step, the best S% per minute (benchmarks/results/replay_ratio.md): navigation on 3 seeds the
-# same final S% (99.3 ± 0.5 against 99.7 ± 0.5) in under half the minutes (5.0 against 11.4 a run
-# alone on one CPU); line 100 / 100 / 100 in 15.1 ± 0.4 min a run, where every step took 26-32 for
-# 100 / 100 / 100; polygon 100 / 100 / 100 in 10.7 ± 0.6 min a run beside another, where every
-# step took 18-23 for 100 / 100 / 100. On line and polygon neither is ahead per minute up to 90-95 %, so
-# half the updates buy the budget's end sooner; every step gave the shorter MEL (line 10.6 against
-# 11.5, polygon 9.2 against 10.3). Pursuit keeps every step: with half the updates it was behind per
+# the paper's "identical training settings"). Navigation and polygon update every second VecEnv
+# step, the best S% per minute (benchmarks/results/replay_ratio.md): navigation on 3 seeds the same
+# final S% (99.3 ± 0.5 against 99.7 ± 0.5) in under half the minutes (5.0 against 11.4 a run alone
+# on one CPU); polygon 100 / 100 / 100 in 10.7 ± 0.6 min a run beside another, where every step took
+# 18-23 for 100 / 100 / 100 (neither ahead per minute up to 90-95 %, every step the shorter MEL, 9.2
+# against 10.3). Line and pursuit keep every step: on line half the updates ended the recipe's 2M
+# agent-steps at 81.7 ± 28.0 % over seeds 0-6 (100 / 100 / 99 / 72 / 92 / 17 / 92) against every
+# step's 98.7 ± 3.1 (about 26 instead of 14 min a run); on pursuit half the updates were behind per
 # minute on one CPU (at 20 min 69-85 % against 89 %), level on another, and ended lower (89.4 ± 3.4
 # over five runs against 94.3 ± 2.1 over three). They hold at the task's own team size, where they
 # were measured; other sizes update every step (``task_defaults``' ``n_agents``), as the larger
@@ -125,7 +125,6 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
 # half-updates line-5 policy fell from 47 % to 0 % (curriculum_line10.md).
 HGATSAC_TASK_DEFAULTS: dict[str, dict[str, Any]] = {
     "navigation": {"algorithm": {"train_freq": 2}},
-    "line": {"algorithm": {"train_freq": 2}},
     "polygon": {"algorithm": {"train_freq": 2}},
 }
 EVAL_SEED = 10_000  # evaluation games are seeded apart from training games

@@ -125,7 +125,8 @@ def test_curriculum_carries_the_weights_across_team_sizes(tmp_path, tiny_yaml):
         "MlpPolicy", make_vec_env("line", 3, n_envs=1), seed=0, policy_kwargs=TINY["algorithm"]["policy_kwargs"]
     )
     model.task_config = {"task": "line", "n_agents": 3, "env_kwargs": {}}
-    stage = load_hyperparams(None, "line", n_agents=5)  # line's own team: half the updates
+    stage = load_hyperparams(None, "line", n_agents=5)
+    stage["algorithm"]["train_freq"] = 2  # a next stage's own setting
     moved = carry_over(model, make_vec_env("line", 5, n_envs=1), tmp_path / "carry.zip", stage)
     assert moved.n_agents == 5 and moved.task_config["n_agents"] == 5
     assert model.train_freq.frequency == 1 and moved.train_freq.frequency == 2  # the next stage's settings
@@ -236,14 +237,15 @@ def test_hgatsacs_half_updates_hold_at_the_tasks_own_team_size_and_a_file_still_
     def train_freq(*args, **kwargs):
         return load_hyperparams(*args, **kwargs)["algorithm"]["train_freq"]
 
-    assert train_freq(None, "line") == train_freq(None, "line", n_agents=5) == 2  # measured at 5
-    ten = load_hyperparams(None, "line", n_agents=10)
-    assert ten["n_agents"] == 10 and ten["algorithm"]["train_freq"] == 1  # line 10: every step
+    assert train_freq(None, "polygon") == train_freq(None, "polygon", n_agents=4) == 2  # measured at 4
+    eight = load_hyperparams(None, "polygon", n_agents=8)
+    assert eight["n_agents"] == 8 and eight["algorithm"]["train_freq"] == 1  # polygon 8: every step
     assert train_freq(None, "navigation", n_agents=7) == 1 and train_freq(None, "navigation", n_agents=3) == 2
-    path = tmp_path / "line10.yaml"
-    path.write_text(yaml.safe_dump({"task": "line", "n_agents": 10}))
-    assert train_freq(str(path)) == 1 and train_freq(str(path), n_agents=5) == 2  # the command line's team
-    path.write_text(yaml.safe_dump({"task": "line", "n_agents": 10, "algorithm": {"train_freq": 2}}))
+    assert train_freq(None, "line") == train_freq(None, "pursuit") == 1  # every step measured best there
+    path = tmp_path / "polygon8.yaml"
+    path.write_text(yaml.safe_dump({"task": "polygon", "n_agents": 8}))
+    assert train_freq(str(path)) == 1 and train_freq(str(path), n_agents=4) == 2  # the command line's team
+    path.write_text(yaml.safe_dump({"task": "polygon", "n_agents": 8, "algorithm": {"train_freq": 2}}))
     assert train_freq(str(path)) == 2  # the file's own setting wins at any team size
 
 
@@ -277,9 +279,9 @@ def test_train_takes_its_team_sizes_defaults_and_a_curriculum_every_step_on_the_
         raise ConfigError(f"train_freq {config['algorithm']['train_freq']}")
 
     monkeypatch.setattr(cli, "train_once", stop_before_training)
-    assert main(["train", "--task", "line", "--n-agents", "10"]) == 2
+    assert main(["train", "--task", "polygon", "--n-agents", "8"]) == 2
     assert "train_freq 1" in capsys.readouterr().err
-    assert main(["train", "--task", "line"]) == 2
+    assert main(["train", "--task", "polygon"]) == 2
     assert "train_freq 2" in capsys.readouterr().err
 
 

@@ -154,7 +154,6 @@ def test_the_tables_give_every_method_the_shared_settings_not_hgatsacs_own_defau
     from sb3_hgat.experiment import SAC_SETTINGS, load_hyperparams
 
     assert load_hyperparams(None)["algorithm"]["train_freq"] == 2  # the main job's: half the updates
-    assert load_hyperparams(None, "line")["algorithm"]["train_freq"] == 2
     assert load_hyperparams(None, "polygon")["algorithm"]["train_freq"] == 2
     assert load_hyperparams(None, "pursuit")["algorithm"]["train_freq"] == SAC_SETTINGS["train_freq"]
     for budget in ("laptop", "paper"):
