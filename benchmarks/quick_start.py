@@ -59,16 +59,15 @@ def run_seed(snippet: str, seed: int, timesteps: int | None = None, episodes: in
     """One seed of ``snippet``: built, trained and timed, then evaluated on held-out games."""
     import torch
 
-    from envs import make_vec_env
     from sb3_hgat.evaluation import evaluate
-    from sb3_hgat.experiment import EVAL_SEED
+    from sb3_hgat.experiment import make_eval_envs
 
     torch.set_num_threads(1)
     build, env_kwargs, budget = SNIPPETS[snippet]
     start = time.perf_counter()
     model = build(seed, **env_kwargs).learn(timesteps or budget)
     minutes = (time.perf_counter() - start) / 60
-    games = make_vec_env("navigation", 3, n_envs=min(episodes, 50), seed=EVAL_SEED, **env_kwargs)
+    games = make_eval_envs({"task": "navigation", "n_agents": 3, "env_kwargs": env_kwargs}, episodes)
     result = evaluate(model, games, episodes)
     run = {"seed": seed, "timesteps": timesteps or budget, "minutes": round(minutes, 2), "cpu": cpu_model()}
     return {**run, **result.as_dict()}
