@@ -112,9 +112,9 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
 # the paper's "identical training settings"). Navigation and polygon update every second VecEnv
 # step, the best S% per minute (benchmarks/results/replay_ratio.md): navigation on 3 seeds the same
 # final S% (99.3 ± 0.5 against 99.7 ± 0.5) in under half the minutes (5.0 against 11.4 a run alone
-# on one CPU); polygon 100 / 100 / 100 in 10.7 ± 0.6 min a run beside another, where every step took
-# 18-23 for 100 / 100 / 100 (neither ahead per minute up to 90-95 %, every step the shorter MEL, 9.2
-# against 10.3). Line and pursuit keep every step: on line half the updates ended the recipe's 2M
+# on one CPU); polygon 100 % on five seeds in 11.7 ± 1.3 min a run beside another, where every step
+# took 18-23 for 100 / 100 / 100 (neither ahead per minute up to 90-95 %, every step the shorter
+# MEL, 9.2 against 10.2). Line and pursuit keep every step: on line half the updates ended the recipe's 2M
 # agent-steps at 81.7 ± 28.0 % over seeds 0-6 (100 / 100 / 99 / 72 / 92 / 17 / 92) against every
 # step's 98.7 ± 3.1 (about 26 instead of 14 min a run); on pursuit half the updates were behind per
 # minute on one CPU (at 20 min 69-85 % against 89 %), level on another, and ended lower (89.4 ± 3.4
