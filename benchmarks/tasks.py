@@ -3,7 +3,7 @@
     python -m benchmarks.main_job --task line --seeds 0 1 2     # the runs (one summary per task)
     python -m benchmarks.tasks                                  # the table from the summaries
 
-Reads ``benchmarks/results/main_job_<task><N>.json`` for each task at the paper's size; the
+Reads the summaries ``benchmarks/results/<name>.json`` that ``TABLE`` names (``--names`` others); the
 ceiling is the scripted team of :mod:`envs.scripted` on 100 held-out games (the chase heuristic
 in pursuit), under the run's own env settings.
 """
@@ -32,6 +32,22 @@ PAPER = {
 # the bar each task is held to, in S%: a fixed one, or against the ceiling (pursuit: the chase
 # heuristic's S%; navigation at 7 agents: 70 % of the scripted team's)
 TARGETS = {("navigation", 3): 90, ("line", 5): 85, ("polygon", 4): 95}
+# the summaries of tasks.md: each task's recipe runs, and the settings they were set against
+TABLE = [
+    "main_job_line5",
+    "every_step_line5",
+    "half_updates_line5",
+    "main_job_navigation3",
+    "main_job_avx512_navigation3",
+    "main_job_navigation7",
+    "main_job_navigation7_long",
+    "main_job_navigation7_3m",
+    "half_updates_polygon4",
+    "main_job_polygon4",
+    "main_job_pursuit3",
+    "main_job_pursuit4",
+    "main_job_pursuit4_2m",
+]
 
 
 def target(task: str, n_agents: int, ceiling_s: float) -> float | None:
@@ -74,35 +90,36 @@ def row(summary: dict, ceiling: dict, name: str) -> tuple[str, tuple[bool, bool]
     return "| " + " | ".join(cells) + " |", met
 
 
-def plot(summaries: list[dict], path: Path) -> None:
+def plot(names: list[str], summaries: list[dict], path: Path) -> None:
+    """S% and return against agent-steps, a panel per summary, titled by its name (a task has several)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, len(summaries), figsize=(3.2 * len(summaries), 5.5), squeeze=False)
-    for column, summary in enumerate(summaries):
+    for column, (name, summary) in enumerate(zip(names, summaries)):
         for run in summary["runs"]:
             steps = [h["timesteps"] / 1e6 for h in run["history"]]
             axes[0, column].plot(steps, [100 * h["success_rate"] for h in run["history"]], label=f"seed {run['seed']}")
             axes[1, column].plot(steps, [h["mean_return"] for h in run["history"]])
-        axes[0, column].set_title(f"{summary['task']} N = {summary['n_agents']}")
+        axes[0, column].set_title(f"{summary['task']} N = {summary['n_agents']}\n{name}", fontsize=8)
+        axes[0, column].legend(fontsize=6)
         axes[0, column].set_ylim(-2, 102)
         axes[1, column].set_xlabel("agent-steps (M)")
     axes[0, 0].set_ylabel("S% (100 held-out games)")
     axes[1, 0].set_ylabel("mean return")
-    axes[0, 0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--names", nargs="+", help="summaries to tabulate (default: every main_job_*.json)")
+    parser.add_argument("--names", nargs="+", default=TABLE, help="summaries to tabulate (default: tasks.md's)")
     args = parser.parse_args(argv)
     from envs.scripted import ceiling
 
-    names = args.names or sorted(p.stem for p in RESULTS.glob("main_job_*.json"))
+    names = args.names
     summaries = [json.loads((RESULTS / f"{name}.json").read_text()) for name in names]
     by_budget = sorted(zip(names, summaries), key=lambda p: (p[1]["task"], p[1]["n_agents"], p[1]["timesteps"]))
     names, summaries = [name for name, _ in by_budget], [summary for _, summary in by_budget]
@@ -149,7 +166,7 @@ def main(argv: list[str] | None = None) -> None:
         lines.append(line)
     lines += ["", "Commands: " + "; ".join(f"`{s['command']}`" for s in summaries), ""]
     (RESULTS / "tasks.md").write_text("\n".join(lines))
-    plot(summaries, RESULTS / "tasks.png")
+    plot(names, summaries, RESULTS / "tasks.png")
     print("\n".join(lines))
 
 

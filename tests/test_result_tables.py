@@ -60,6 +60,20 @@ def test_the_task_table_rebuilds_from_the_committed_summaries_alone(tmp_path, mo
     assert "| 100 / 98 / 100 | **99.3 ± 0.9** | 100 / 99 / 100: **99.7 ± 0.5** |" in line
 
 
+def test_the_committed_task_table_is_what_its_command_builds_from_the_committed_summaries(tmp_path, monkeypatch):
+    import shutil
+
+    import benchmarks.tasks as tasks
+
+    monkeypatch.chdir(tmp_path)  # no runs/: the table must not need the run folders
+    for name in tasks.TABLE:
+        shutil.copy(tasks.RESULTS / f"{name}.json", tmp_path)
+    committed = (tasks.RESULTS / "tasks.md").read_text()
+    monkeypatch.setattr(tasks, "RESULTS", tmp_path)
+    tasks.main([])  # `python -m benchmarks.tasks`
+    assert (tmp_path / "tasks.md").read_text() == committed
+
+
 def test_the_train_throughput_table_keeps_other_machines_sections(tmp_path, monkeypatch):
     import benchmarks.throughput as throughput
 
