@@ -152,7 +152,7 @@ def main(argv: list[str] | None = None) -> None:
         "N = 4: its recipe with half the updates (`train_freq 2`, its default since December 2026, with",
         "the averaged actor); the row with `--task polygon` at 25 minutes ran when it updated every step.",
         "Line N = 5: its recipe, an update every step with the averaged actor (`every_step.yaml`, the",
-        "default again since 19 December 2026; seeds 0-2, 5 and 6), beside half the updates (its default",
+        "default again since 19 December 2026; seeds 0-2 and 5-8), beside half the updates (its default",
         "from early December to then) and the row at 44.5 minutes, every step before the averaged actor.",
         "",
         "| task | N | S% per seed (final model) | S% mean ± std | S% of the chosen checkpoint, per seed: mean ± std "

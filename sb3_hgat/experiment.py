@@ -110,19 +110,20 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
 # HGATSAC's own departures from the settings every method shares, per task: `sb3-hgat train`'s
 # defaults, not the comparison's (benchmarks.paper's tables give every method the shared settings,
 # the paper's "identical training settings"). Navigation and polygon update every second VecEnv
-# step, the best S% per minute (benchmarks/results/replay_ratio.md): navigation on 3 seeds the same
-# final S% (99.3 ± 0.5 against 99.7 ± 0.5) in under half the minutes (5.0 against 11.4 a run alone
-# on one CPU); polygon 100 % on five seeds in 11.7 ± 1.3 min a run beside another, where every step
-# took 18-23 for 100 / 100 / 100 (neither ahead per minute up to 90-95 %, every step the shorter
-# MEL, 9.2 against 10.2). Line and pursuit keep every step: on line half the updates ended the recipe's 2M
-# agent-steps at 81.7 ± 28.0 % over seeds 0-6 (100 / 100 / 99 / 72 / 92 / 17 / 92) against every
-# step's 98.7 ± 3.1 (about 26 instead of 14 min a run); on pursuit half the updates were behind per
-# minute on one CPU (at 20 min 69-85 % against 89 %), level on another, and ended lower (89.4 ± 3.4
-# over five runs against 94.3 ± 2.1 over three). They hold at the task's own team size, where they
-# were measured; other sizes update every step (``task_defaults``' ``n_agents``), as the larger
-# teams' recipes and the tables were measured: navigation 7 with half the updates learned far less
-# per agent-step (3.3 against 28.3 % at 1.5M, level per minute; update_size.md), and line 10 from a
-# half-updates line-5 policy fell from 47 % to 0 % (curriculum_line10.md).
+# step, the best S% per minute (benchmarks/results/replay_ratio.md): navigation on 3 seeds the
+# same final S% (99.3 ± 0.5 against 99.7 ± 0.5) in under half the minutes (5.0 against 11.4 a run
+# alone on one CPU); polygon 100 % on five seeds in 11.7 ± 1.3 min a run beside another, where
+# every step took 18-23 for 100 / 100 / 100 (neither ahead per minute up to 90-95 %, every step
+# the shorter MEL, 9.2 against 10.2). Line and pursuit keep every step: on line half the updates,
+# level or ahead per minute on the way up, ended the recipe's 2M agent-steps at 84.6 ± 25.3 % over
+# seeds 0-8 (17 and 72 on two) against every step's 98.7 ± 2.9 (19-26 instead of 10-15 min a run);
+# on pursuit half the updates were behind per minute on one CPU (at 20 min 69-85 % against 89 %),
+# level on another, and ended lower (89.4 ± 3.4 over five runs against 94.3 ± 2.1 over three).
+# They hold at the task's own team size, where they were measured; other sizes update every step
+# (``task_defaults``' ``n_agents``), as the larger teams' recipes and the tables were measured:
+# navigation 7 with half the updates learned far less per agent-step (3.3 against 28.3 % at 1.5M,
+# level per minute; update_size.md), and line 10 from a half-updates line-5 policy fell from 47 %
+# to 0 % (curriculum_line10.md).
 HGATSAC_TASK_DEFAULTS: dict[str, dict[str, Any]] = {
     "navigation": {"algorithm": {"train_freq": 2}},
     "polygon": {"algorithm": {"train_freq": 2}},
