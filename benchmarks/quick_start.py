@@ -83,16 +83,23 @@ def summary(runs: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+def read_results(out: Path) -> dict[str, Any]:
+    return json.loads(out.read_text()) if out.is_file() else {}
+
+
+def runs_by_seed(results: dict[str, Any], snippet: str) -> dict[int, dict[str, Any]]:
+    return {run["seed"]: run for run in results.get(snippet, {}).get("runs", [])}
+
+
 def held(out: Path, snippet: str) -> dict[int, dict[str, Any]]:
     """The runs of ``snippet`` that ``out`` holds, by seed."""
-    results = json.loads(out.read_text()) if out.is_file() else {}
-    return {run["seed"]: run for run in results.get(snippet, {}).get("runs", [])}
+    return runs_by_seed(read_results(out), snippet)
 
 
 def record(out: Path, snippet: str, run: dict[str, Any]) -> None:
     """Add ``run`` to ``out``, re-read first: several commands may run seeds side by side."""
-    results = json.loads(out.read_text()) if out.is_file() else {}
-    runs = {kept["seed"]: kept for kept in results.get(snippet, {}).get("runs", [])} | {run["seed"]: run}
+    results = read_results(out)
+    runs = runs_by_seed(results, snippet) | {run["seed"]: run}
     results[snippet] = summary([runs[seed] for seed in sorted(runs)])
     out.write_text(json.dumps(results, indent=2) + "\n")
 
