@@ -3,6 +3,7 @@
     python -m benchmarks.throughput env [--seconds 2]                 # -> benchmarks/results/env_throughput.md
     python -m benchmarks.throughput train [--steps 20] [--threads 1 2] # -> benchmarks/results/train_throughput.md
     python -m benchmarks.throughput profile                           # -> benchmarks/results/train_profile.md
+    python -m benchmarks.throughput split [--steps 200]               # -> benchmarks/results/run_split.md
 
 ``env``: agent-steps per second of the env layer (on ``sb3_hgat.physics`` and on MPE2's own world
 step) vs the SuperSuit recipe vs a bare MPE2 loop, all stepping ``simple_spread_v3`` (navigation)
@@ -10,6 +11,8 @@ with the same continuous random actions; and every task's layer at 8 games, on e
 ``train``: gradient steps per second of HGATSAC vs SB3's ``SAC("MlpPolicy")`` on the same VecEnv,
 the same replay contents, the same batch size (agent rows) and the same torch thread count.
 ``profile``: torch.profiler's table of one HGATSAC update at the paper's sizes, by operator.
+``split``: a training run's VecEnv step on each task's recipe, split into the update, the rollout
+action, the env step and SB3's bookkeeping, so that a speed-up is sought where the time is.
 """
 
 from __future__ import annotations
@@ -237,6 +240,83 @@ def profile_table(steps: int, batch_size: int = 1024, n_agents: int = 3) -> str:
     return prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=20)
 
 
+SPLIT_RUNS = (("navigation", "hgatsac"), ("line", "hgatsac"), ("polygon", "hgatsac"), ("pursuit", "hgatsac"))
+SPLIT_RUNS += (("navigation", "maddpg"), ("pursuit", "maddpg"))  # a cheap update, where the env shows
+
+
+def recipe_model(task: str, algo: str):
+    """``sb3-hgat train --task task --algo algo``'s model and VecEnv, its replay filled with real steps."""
+    from sb3_hgat.experiment import deep_update, make_envs, new_model, task_defaults
+
+    config = deep_update(task_defaults(task, algo), {"algorithm": {"learning_starts": 0}})
+    model = new_model(config, make_envs(config), verbose=0)
+    model.learn(4 * model.batch_size)
+    return model
+
+
+def split_row(task: str, algo: str, steps: int, rounds: int = 3) -> str:
+    """Milliseconds per VecEnv step of SB3's ``learn`` loop on ``task``'s recipe, and of its parts
+    as they ran in it (the update, the rollout action, the env step, each wrapped in a timer); the
+    rest is SB3's bookkeeping (the replay buffer's ``add``, infos, callbacks). The fastest of
+    ``rounds`` runs of ``steps`` VecEnv steps."""
+    model = recipe_model(task, algo)
+    env = model.get_env()
+    spent: dict[str, float] = {}
+
+    def timed(name: str, work: Callable) -> Callable:
+        def wrapper(*args, **kwargs):
+            start = time.perf_counter()
+            try:
+                return work(*args, **kwargs)
+            finally:
+                spent[name] += time.perf_counter() - start
+
+        return wrapper
+
+    model.train = timed("update", model.train)
+    model.predict = timed("action", model.predict)
+    env.step_wait = timed("env", env.step_wait)
+    best: dict[str, float] = {}
+    for _ in range(rounds):
+        spent.update(dict.fromkeys(("update", "action", "env"), 0.0))
+        start = time.perf_counter()
+        model.learn(steps * env.num_envs, reset_num_timesteps=False)
+        spent["whole"] = time.perf_counter() - start
+        if not best or spent["whole"] < best["whole"]:
+            best = dict(spent)
+    ms = {name: seconds / steps * 1e3 for name, seconds in best.items()}
+    ms["rest"] = ms["whole"] - ms["update"] - ms["action"] - ms["env"]
+    parts = " | ".join(f"{ms[name]:.2f} ({ms[name] / ms['whole']:.0%})" for name in ("update", "action", "env", "rest"))
+    return f"| {task} | {model.n_agents} | {algo} | {model.train_freq.frequency} | {ms['whole']:.2f} | {parts} |"
+
+
+def split_table(steps: int) -> str:
+    rows = []
+    for task, algo in SPLIT_RUNS:
+        rows.append(split_row(task, algo, steps))
+        print(rows[-1], flush=True)
+    header = ["task", "N", "algo", "train_freq", "ms per VecEnv step", "update", "rollout action", "env step", "rest"]
+    return "\n".join(markdown_table(header, rows))
+
+
+def write_split(steps: int) -> None:
+    text = f"""# Where a training run's time goes, per VecEnv step
+
+Machine: {machine()}; one thread. Command: `python -m benchmarks.throughput split --steps {steps}`.
+Each task's recipe (`sb3-hgat train --task T --algo A`'s settings, 8 games), replay filled with real
+steps first. "ms per VecEnv step" is SB3's own `learn` loop over {steps} VecEnv steps (the fastest
+of three runs); its parts are timed as they run in it, in milliseconds per VecEnv step and as
+shares of it: the update (`train`, every `train_freq` VecEnv steps), the rollout action
+(`predict` on every slot), the env step (`step_wait`); the rest is what is left, SB3's
+bookkeeping (replay buffer, infos, callbacks). Evaluations and checkpoints (every 50 000
+agent-steps in a run) are not in it.
+
+{split_table(steps)}
+"""
+    (RESULTS / "run_split.md").write_text(text)
+    print(text)
+
+
 def machine() -> str:
     """The CPU, with the widest vector unit torch uses on it: two machines may share a model name
     ("AMD EPYC") and differ in it, and a table section is kept per machine."""
@@ -248,21 +328,26 @@ def machine() -> str:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("part", choices=["env", "train", "profile"], help="what to measure")
+    parser.add_argument("part", choices=["env", "train", "profile", "split"], help="what to measure")
     parser.add_argument("--seconds", type=float, default=2.0, help="env: timing window per cell")
-    parser.add_argument("--steps", type=int, default=20, help="train, profile: gradient steps timed per cell")
+    parser.add_argument(
+        "--steps", type=int, help="train, profile: gradient steps timed per cell (20); split: VecEnv steps per run (200)"
+    )
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2], help="train: torch thread counts")
     parser.add_argument("--device", default="cpu", help="train: torch device of both models (cpu, cuda)")
     args = parser.parse_args(argv)
+    steps = args.steps or (200 if args.part == "split" else 20)
     import torch
 
     check_device(parser, args.device)
     torch.set_num_threads(1)
     RESULTS.mkdir(exist_ok=True)
     if args.part == "train":
-        write_train(args.steps, args.threads, args.device)
+        write_train(steps, args.threads, args.device)
     elif args.part == "profile":
-        write_profile(args.steps)
+        write_profile(steps)
+    elif args.part == "split":
+        write_split(steps)
     else:
         write_env(args.seconds)
 

@@ -104,3 +104,15 @@ def test_the_train_benchmark_refuses_a_device_it_cannot_use_before_timing(tmp_pa
             throughput.main(["train", "--device", device])
         assert exit_.value.code == 2 and message in capsys.readouterr().err
     assert not any(tmp_path.iterdir())
+
+
+def test_the_run_split_times_each_part_inside_the_learn_loop_once():
+    import benchmarks.throughput as throughput
+
+    row = throughput.split_row("navigation", "hgatsac", steps=4, rounds=1)
+    cells = [cell.strip() for cell in row.strip("|").split("|")]
+    assert cells[:4] == ["navigation", "3", "hgatsac", "2"]
+    whole = float(cells[4])
+    parts = [float(cell.split(" (")[0]) for cell in cells[5:]]
+    assert len(parts) == 4 and all(part > 0 for part in parts[:3])
+    assert parts[3] >= 0 and abs(sum(parts) - whole) < 0.02  # update, action and env nested in the loop, none twice
