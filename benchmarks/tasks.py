@@ -34,6 +34,7 @@ PAPER = {
 TARGETS = {("navigation", 3): 90, ("line", 5): 85, ("polygon", 4): 95}
 # the summaries of tasks.md: each task's recipe runs, and the settings they were set against
 TABLE = [
+    "half_updates_4m_line5",
     "main_job_line5",
     "every_step_line5",
     "half_updates_line5",
@@ -151,9 +152,11 @@ def main(argv: list[str] | None = None) -> None:
         "side by side, 11.4 alone (`main_job_every_step_navigation3.json`, `replay_ratio.md`). Polygon",
         "N = 4: its recipe with half the updates (`train_freq 2`, its default since December 2026, with",
         "the averaged actor); the row with `--task polygon` at 25 minutes ran when it updated every step.",
-        "Line N = 5: its recipe, an update every step with the averaged actor (`every_step.yaml`, the",
-        "default again since 19 December 2026; seeds 0-2 and 5-8), beside half the updates (its default",
-        "from early December to then) and the row at 44.5 minutes, every step before the averaged actor.",
+        "Line N = 5: its recipe, half the updates on 4M agent-steps (`half_updates_4m.yaml`, HGATSAC's",
+        "default since 20 December 2026; seeds 0-9), beside the shared 2M with an update every step and",
+        "the averaged actor (`every_step.yaml`, its default from 19 to 20 December and before early",
+        "December; seeds 0-2 and 5-8), with half the updates (its default from early to 19 December) and",
+        "the row at 44.5 minutes, every step before the averaged actor.",
         "",
         "| task | N | S% per seed (final model) | S% mean ± std | S% of the chosen checkpoint, per seed: mean ± std "
         "| MEL | return | ceiling S% | paper S% | target met? | budget (agent-steps) | minutes per run |",

@@ -109,23 +109,26 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
 }
 # HGATSAC's own departures from the settings every method shares, per task: `sb3-hgat train`'s
 # defaults, not the comparison's (benchmarks.paper's tables give every method the shared settings,
-# the paper's "identical training settings"). Navigation and polygon update every second VecEnv
-# step, the best S% per minute (benchmarks/results/replay_ratio.md): navigation on 3 seeds the
-# same final S% (99.3 ± 0.5 against 99.7 ± 0.5) in under half the minutes (5.0 against 11.4 a run
-# alone on one CPU); polygon 100 % on five seeds in 11.7 ± 1.3 min a run beside another, where
+# the paper's "identical training settings"). Navigation, line and polygon update every second
+# VecEnv step, the best S% per minute (benchmarks/results/replay_ratio.md): navigation on 3 seeds
+# the same final S% (99.3 ± 0.5 against 99.7 ± 0.5) in under half the minutes (5.0 against 11.4 a
+# run alone on one CPU); polygon 100 % on five seeds in 11.7 ± 1.3 min a run beside another, where
 # every step took 18-23 for 100 / 100 / 100 (neither ahead per minute up to 90-95 %, every step
-# the shorter MEL, 9.2 against 10.2). Line and pursuit keep every step: on line half the updates,
-# level or ahead per minute on the way up, ended the recipe's 2M agent-steps at 84.6 ± 25.3 % over
-# seeds 0-8 (17 and 72 on two) against every step's 98.7 ± 2.9 (19-26 instead of 10-15 min a run);
-# on pursuit half the updates were behind per minute on one CPU (at 20 min 69-85 % against 89 %),
-# level on another, and ended lower (89.4 ± 3.4 over five runs against 94.3 ± 2.1 over three).
-# They hold at the task's own team size, where they were measured; other sizes update every step
-# (``task_defaults``' ``n_agents``), as the larger teams' recipes and the tables were measured:
-# navigation 7 with half the updates learned far less per agent-step (3.3 against 28.3 % at 1.5M,
-# level per minute; update_size.md), and line 10 from a half-updates line-5 policy fell from 47 %
-# to 0 % (curriculum_line10.md).
+# the shorter MEL, 9.2 against 10.2). Line takes twice the agent-steps with them, 4M, the update
+# count of every step on the shared 2M: on 2M half the updates ended at 84.6 ± 25.3 % over seeds
+# 0-8 (17 and 72 on two), every step at 98.7 ± 2.9 (18.6-26.4 min a run beside another on the AMD
+# EPYC with AVX-512); on 4M 100 % on each of seeds 0-9, MEL 10.58 against 10.83, in 21.5-26.8 min,
+# and at 3.4M agent-steps, about every step's minutes, already 98-100. Pursuit keeps every step:
+# half the updates were behind per minute on one CPU (at 20 min 69-85 % against 89 %), level on
+# another, and ended lower (89.4 ± 3.4 over five runs against 94.3 ± 2.1 over three).
+# They hold at the task's own team size, where they were measured; other sizes take the shared
+# settings (``task_defaults``' ``n_agents``), as the larger teams' recipes and the tables were
+# measured: navigation 7 with half the updates learned far less per agent-step (3.3 against 28.3 %
+# at 1.5M, level per minute; update_size.md), and line 10 from a half-updates line-5 policy fell
+# from 47 % to 0 % (curriculum_line10.md).
 HGATSAC_TASK_DEFAULTS: dict[str, dict[str, Any]] = {
     "navigation": {"algorithm": {"train_freq": 2}},
+    "line": {"timesteps": 4_000_000, "algorithm": {"train_freq": 2}},
     "polygon": {"algorithm": {"train_freq": 2}},
 }
 EVAL_SEED = 10_000  # evaluation games are seeded apart from training games
@@ -190,9 +193,10 @@ def scale_to_team(agent_rows: int, from_agents: int, to_agents: int) -> int:
 
 
 def budget_warning(config: dict[str, Any]) -> str | None:
-    """Why ``config``'s budget may be too small, or None: it is the task's recipe budget, measured
-    at the task's team size, kept for a larger team (navigation: 0 % at 7 agents after 450 000)."""
-    recipe = task_defaults(config["task"], config["algo"])
+    """Why ``config``'s budget may be too small, or None: it is the budget the task's recipe gives a
+    larger team (the one measured at the task's team size; navigation: 0 % at 7 agents after
+    450 000), not raised."""
+    recipe = task_defaults(config["task"], config["algo"], n_agents=config["n_agents"])
     if config["n_agents"] <= recipe["n_agents"] or config["timesteps"] != recipe["timesteps"]:
         return None
     return (

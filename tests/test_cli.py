@@ -188,6 +188,7 @@ def test_a_larger_team_on_its_tasks_recipe_budget_is_told_to_give_more_agent_ste
         ("--hyperparams", str(own_budget)): False,
         ("--n-agents", "3"): False,
         ("--task", "line", "--n-agents", "3"): False,
+        ("--task", "line", "--n-agents", "10"): True,  # the shared 2M: HGATSAC's 4M holds at 5 agents only
     }
     errors = {}
     for argv, noted in runs.items():
@@ -218,18 +219,20 @@ def test_user_errors_are_one_clear_line(trained, tmp_path, capsys):
 
 
 def test_each_task_brings_its_own_recipe_and_the_yaml_and_command_line_override_it(tmp_path):
-    from sb3_hgat.experiment import TASK_DEFAULTS, task_defaults
+    from sb3_hgat.experiment import HGATSAC_TASK_DEFAULTS, TASK_DEFAULTS, task_defaults
 
     line = load_hyperparams(None, "line")
     assert line["n_agents"] == 5 and line["env_kwargs"] == {"action": "force"}
-    assert line["timesteps"] == TASK_DEFAULTS["line"]["timesteps"]
+    assert line["timesteps"] == HGATSAC_TASK_DEFAULTS["line"]["timesteps"] == 4_000_000  # HGATSAC's own, at 5
+    assert load_hyperparams(None, "line", shared=True)["timesteps"] == TASK_DEFAULTS["line"]["timesteps"]
+    assert load_hyperparams(None, "line", algo="maac")["timesteps"] == TASK_DEFAULTS["line"]["timesteps"]
     assert load_hyperparams(None)["task"] == DEFAULTS["task"] == "navigation"
     assert task_defaults("pursuit")["n_agents"] == 4
     path = tmp_path / "line.yaml"
     path.write_text(yaml.safe_dump({"task": "line", "env_kwargs": {"action": "mpe"}, "n_agents": 6}))
     from_file = load_hyperparams(str(path))
     assert from_file["task"] == "line" and from_file["env_kwargs"] == {"action": "mpe"} and from_file["n_agents"] == 6
-    assert from_file["timesteps"] == line["timesteps"]  # the task's budget where the file is silent
+    assert from_file["timesteps"] == TASK_DEFAULTS["line"]["timesteps"]  # the task's budget where the file is silent
     assert load_hyperparams(str(path), "polygon")["task"] == "polygon"  # the command line wins
 
 
@@ -241,7 +244,8 @@ def test_hgatsacs_half_updates_hold_at_the_tasks_own_team_size_and_a_file_still_
     eight = load_hyperparams(None, "polygon", n_agents=8)
     assert eight["n_agents"] == 8 and eight["algorithm"]["train_freq"] == 1  # polygon 8: every step
     assert train_freq(None, "navigation", n_agents=7) == 1 and train_freq(None, "navigation", n_agents=3) == 2
-    assert train_freq(None, "line") == train_freq(None, "pursuit") == 1  # every step measured best there
+    assert train_freq(None, "line") == 2 and train_freq(None, "line", n_agents=10) == 1  # line: on 4M, at 5
+    assert train_freq(None, "pursuit") == 1  # every step measured best there
     path = tmp_path / "polygon8.yaml"
     path.write_text(yaml.safe_dump({"task": "polygon", "n_agents": 8}))
     assert train_freq(str(path)) == 1 and train_freq(str(path), n_agents=4) == 2  # the command line's team
