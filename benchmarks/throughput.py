@@ -331,7 +331,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("part", choices=["env", "train", "profile", "split"], help="what to measure")
     parser.add_argument("--seconds", type=float, default=2.0, help="env: timing window per cell")
     parser.add_argument(
-        "--steps", type=int, help="train, profile: gradient steps timed per cell (20); split: VecEnv steps per run (200)"
+        "--steps", type=int, help="train, profile: gradient steps per cell (20); split: VecEnv steps per run (200)"
     )
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2], help="train: torch thread counts")
     parser.add_argument("--device", default="cpu", help="train: torch device of both models (cpu, cuda)")
