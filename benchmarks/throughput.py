@@ -244,7 +244,7 @@ SPLIT_RUNS = (("navigation", "hgatsac"), ("line", "hgatsac"), ("polygon", "hgats
 SPLIT_RUNS += (("navigation", "maddpg"), ("pursuit", "maddpg"))  # a cheap update, where the env shows
 
 
-def recipe_model(task: str, algo: str):
+def filled_recipe_model(task: str, algo: str):
     """``sb3-hgat train --task task --algo algo``'s model and VecEnv, its replay filled with real steps."""
     from sb3_hgat.experiment import deep_update, make_envs, new_model, task_defaults
 
@@ -259,7 +259,7 @@ def split_row(task: str, algo: str, steps: int, rounds: int = 3) -> str:
     as they ran in it (the update, the rollout action, the env step, each wrapped in a timer); the
     rest is SB3's bookkeeping (the replay buffer's ``add``, infos, callbacks). The fastest of
     ``rounds`` runs of ``steps`` VecEnv steps."""
-    model = recipe_model(task, algo)
+    model = filled_recipe_model(task, algo)
     env = model.get_env()
     spent: dict[str, float] = {}
 

@@ -232,7 +232,7 @@ def test_each_task_brings_its_own_recipe_and_the_yaml_and_command_line_override_
     path.write_text(yaml.safe_dump({"task": "line", "env_kwargs": {"action": "mpe"}, "n_agents": 6}))
     from_file = load_hyperparams(str(path))
     assert from_file["task"] == "line" and from_file["env_kwargs"] == {"action": "mpe"} and from_file["n_agents"] == 6
-    assert from_file["timesteps"] == TASK_DEFAULTS["line"]["timesteps"]  # the task's budget where the file is silent
+    assert from_file["timesteps"] == TASK_DEFAULTS["line"]["timesteps"]  # silent file, 6 agents: the shared budget
     assert load_hyperparams(str(path), "polygon")["task"] == "polygon"  # the command line wins
 
 
