@@ -263,7 +263,7 @@ def split_row(task: str, algo: str, steps: int, rounds: int = 3) -> str:
     env = model.get_env()
     spent: dict[str, float] = {}
 
-    def timed(name: str, work: Callable) -> Callable:
+    def clocked(name: str, work: Callable) -> Callable:
         def wrapper(*args, **kwargs):
             start = time.perf_counter()
             try:
@@ -273,9 +273,9 @@ def split_row(task: str, algo: str, steps: int, rounds: int = 3) -> str:
 
         return wrapper
 
-    model.train = timed("update", model.train)
-    model.predict = timed("action", model.predict)
-    env.step_wait = timed("env", env.step_wait)
+    model.train = clocked("update", model.train)
+    model.predict = clocked("action", model.predict)
+    env.step_wait = clocked("env", env.step_wait)
     best: dict[str, float] = {}
     for _ in range(rounds):
         spent.update(dict.fromkeys(("update", "action", "env"), 0.0))
