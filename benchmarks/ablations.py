@@ -7,7 +7,8 @@ Each row is a set of runs of ``benchmarks.main_job`` (``runs/<name>/seed<S>/``);
 model plays the same 100 held-out games (seeds 10000+), so that the rows differ by the change only.
 Beside the rule's S% it gives the S% had the radius been 0.1 or 0.2 (a near miss shows). The run
 folders stay on the machine that trained them: a row whose runs are not here keeps its line from
-the committed table, so a rebuild on another machine loses nothing.
+the committed table, and a row with some of its seeds here takes the others from its summary
+(``benchmarks/results/<name>.json``), so a rebuild on another machine loses nothing.
 """
 
 from __future__ import annotations
@@ -167,6 +168,20 @@ def evaluate_runs(name: str, episodes: int, actor: str = "averaged") -> list[dic
     return rows
 
 
+def held_runs(name: str, here: set[int], episodes: int) -> list[dict] | None:
+    """The seeds of the committed summary ``<name>.json`` whose run folders are not here (they stay
+    on the machine that trained them), in ``evaluate_runs``' form: its evaluation of each seed is the
+    same replay of the same final model on the same games. None where one was on other games."""
+    path = RESULTS / f"{name}.json"
+    elsewhere = [r for r in json.loads(path.read_text())["runs"] if r["seed"] not in here] if path.is_file() else []
+    if any(r["n_episodes"] != episodes for r in elsewhere):
+        return None
+    keys = ("seed", "timesteps", "success_rate", "mean_return")
+    return [
+        {**{k: r[k] for k in keys}, "within": r.get("within", {}), "minutes": r["command_minutes"]} for r in elsewhere
+    ]
+
+
 def committed_rows(path: Path) -> dict[tuple[str, str], str]:
     """The rows of a table written before, by (task, change)."""
     rows = {}
@@ -197,6 +212,11 @@ def main(argv: list[str] | None = None) -> None:
     committed = committed_rows(RESULTS / "ablations.md")
     for task, change, name, settings, *actor in ROWS:
         runs = evaluate_runs(name, args.episodes, *actor)
+        if runs:  # seeds that ran elsewhere come from the row's summary, where it can stand for them
+            elsewhere = held_runs(name, {run["seed"] for run in runs}, args.episodes)
+            # (its evaluations are the averaged actor's: a row of the trained actor keeps its line)
+            usable = elsewhere is not None and not (elsewhere and actor)
+            runs = sorted(runs + elsewhere, key=lambda run: run["seed"]) if usable else []
         settings = f"`{settings}`" if settings != "defaults" else "defaults"
         if not runs:
             lines.append(committed.get((task, change), f"| {task} | {change} | {settings} | – | not run | | | | | | |"))

@@ -47,6 +47,46 @@ def test_a_rebuild_replays_the_runs_here_and_keeps_the_committed_rows_of_runs_el
     assert "| never trained | defaults | – | not run |" in "\n".join(table)
 
 
+def test_a_row_with_some_seeds_here_takes_the_others_from_its_summary(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    results = tmp_path / "results"
+    results.mkdir()
+    monkeypatch.setattr(ablations, "RESULTS", results)
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(TINY))
+    out = tmp_path / "runs" / "partly" / "seed0"
+    argv = ["train", "--hyperparams", "tiny.yaml", "--out", str(out), "--no-progress-bar"]
+    assert sb3_hgat_main(argv) == 0
+    (out / "wall_clock.json").write_text(json.dumps({"command_seconds": 60.0}))
+    (tmp_path / "runs" / "other_games").symlink_to(tmp_path / "runs" / "partly")
+    elsewhere = {  # seed 1 ran on another machine: its summary holds it
+        "seed": 1, "timesteps": 600, "n_episodes": 4, "success_rate": 0.5, "mean_return": -1.0,
+        "within": {"0.1": 0.5, "0.2": 0.75}, "command_minutes": 2.0,
+    }  # fmt: skip
+    (results / "partly.json").write_text(json.dumps({"runs": [elsewhere]}))
+    (results / "other_games.json").write_text(json.dumps({"runs": [{**elsewhere, "n_episodes": 100}]}))
+    trained = "| navigation N = 3 | partly here, trained actor | defaults | 0, 1 | 1 / 2 | **1.5 ± 0.5** | | | | | |"
+    other = "| navigation N = 3 | seed 1 on other games | defaults | 0, 1 | 3 / 4 | **3.5 ± 0.5** | | | | | |"
+    (results / "ablations.md").write_text("\n".join(["# old", "", trained, other, ""]))
+    monkeypatch.setattr(
+        ablations,
+        "ROWS",
+        [
+            ("navigation N = 3", "partly here", "partly", "defaults"),
+            ("navigation N = 3", "partly here, trained actor", "partly", "defaults", "trained"),
+            ("navigation N = 3", "seed 1 on other games", "other_games", "defaults"),
+        ],
+    )
+    ablations.main(["--episodes", "4"])
+    table = (results / "ablations.md").read_text().splitlines()
+    row = next(line for line in table if "| partly here |" in line).split(" | ")
+    here = ablations.evaluate_runs("partly", 4)[0]
+    assert row[3] == "0, 1" and row[4] == f"{100 * here['success_rate']:.0f} / 50"
+    assert row[7] == ablations.mean_std([here["within"]["0.2"], 0.75], 100)
+    assert row[-1] == "1.5 ± 0.5 |"  # seed 0's minute here, seed 1's two from its summary
+    # the summary holds the averaged actor's evaluation, or one on other games: the lines stay
+    assert trained in table and other in table
+
+
 def test_the_task_table_rebuilds_from_the_committed_summaries_alone(tmp_path, monkeypatch):
     import shutil
 
