@@ -171,10 +171,10 @@ def evaluate_runs(name: str, episodes: int, actor: str = "averaged") -> list[dic
 def held_runs(name: str, here: set[int], episodes: int) -> list[dict] | None:
     """The seeds of the committed summary ``<name>.json`` whose run folders are not here (they stay
     on the machine that trained them), in ``evaluate_runs``' form: its evaluation of each seed is the
-    same replay of the same final model on the same games. None where one was on other games."""
+    same replay of the same final model on the same games. None where one was not on these games."""
     path = RESULTS / f"{name}.json"
     elsewhere = [r for r in json.loads(path.read_text())["runs"] if r["seed"] not in here] if path.is_file() else []
-    if any(r["n_episodes"] != episodes for r in elsewhere):
+    if any(r.get("n_episodes") != episodes for r in elsewhere):
         return None
     keys = ("seed", "timesteps", "success_rate", "mean_return")
     return [
