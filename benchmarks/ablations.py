@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.attempts import written_wall_clock
+from benchmarks.main_job import runs_elsewhere
 from benchmarks.stats import mean_std
 
 RESULTS = Path(__file__).parent / "results"
@@ -172,8 +173,8 @@ def held_runs(name: str, here: set[int], episodes: int) -> list[dict] | None:
     """The seeds of the committed summary ``<name>.json`` whose run folders are not here (they stay
     on the machine that trained them), in ``evaluate_runs``' form: its evaluation of each seed is the
     same replay of the same final model on the same games. None where one was not on these games."""
-    path = RESULTS / f"{name}.json"
-    elsewhere = [r for r in json.loads(path.read_text())["runs"] if r["seed"] not in here] if path.is_file() else []
+    held = runs_elsewhere(RESULTS / f"{name}.json", Path("runs") / name)
+    elsewhere = [r for r in held if r["seed"] not in here]
     if any(r.get("n_episodes") != episodes for r in elsewhere):
         return None
     keys = ("seed", "timesteps", "success_rate", "mean_return")
