@@ -1,11 +1,13 @@
 """The result tables rebuild on a machine without the runs: what was measured elsewhere is kept."""
 
 import json
+import shutil
 
 import pytest
 import yaml
 
 import benchmarks.ablations as ablations
+import benchmarks.curriculum as curriculum
 from sb3_hgat.cli import main as sb3_hgat_main
 
 TINY = {
@@ -156,3 +158,33 @@ def test_the_run_split_times_each_part_inside_the_learn_loop_once():
     parts = [float(cell.split(" (")[0]) for cell in cells[5:]]
     assert len(parts) == 4 and all(part > 0 for part in parts[:3])
     assert parts[3] >= 0 and abs(sum(parts) - whole) < 0.02  # update, action and env nested in the loop, none twice
+
+
+def test_the_curriculum_summary_holds_each_stage_its_untrained_transfer_and_seeds_run_elsewhere(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    results = tmp_path / "results"
+    results.mkdir()
+    monkeypatch.setattr(curriculum, "RESULTS", results)
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(TINY))
+    args = ["--task", "navigation", "--stages", "2,3", "--hyperparams", "tiny.yaml", "--name", "tiny"]
+    curriculum.main([*args, "--seeds", "0"])
+    summary = json.loads((results / "tiny.json").read_text())
+    run = summary["runs"][0]
+    stage_3 = json.loads((tmp_path / "runs" / "tiny" / "seed0" / "stage-3" / "evaluation.json").read_text())
+    assert [stage["n_agents"] for stage in run["stages"]] == [2, 3]
+    assert run["stages"][1]["success_rate"] == stage_3["success_rate"]
+    assert run["stages"][1]["timesteps"] == stage_3["timesteps"]
+    assert [stage["batch_size"] for stage in run["stages"]] == [21, 32]  # as many whole teams as 32 rows of 3
+    untrained = run["zero_shot"]["2"]["3"]  # stage 2's final model on 3 agents, before training there
+    assert list(run["zero_shot"]) == ["2"] and untrained["n_episodes"] == 100
+    row = next(line for line in (results / "tiny.md").read_text().splitlines() if line.startswith("| 0 |"))
+    assert f"| {100 * untrained['success_rate']:.0f} | – |" in row
+    assert "--hyperparams tiny.yaml" in summary["command"]
+
+    # on a machine without the run folders a rebuild keeps the seed as the summary holds it
+    shutil.rmtree(tmp_path / "runs")
+    curriculum.main(["--name", "tiny", "--aggregate-only"])
+    rebuilt = json.loads((results / "tiny.json").read_text())
+    assert rebuilt["runs"] == summary["runs"] and rebuilt["command"] == summary["command"]
+    with pytest.raises(SystemExit, match="stages \\[2, 3\\], not navigation over \\[2, 4\\]"):
+        curriculum.main(["--stages", "2,4", "--name", "tiny", "--seeds", "1"])
