@@ -205,7 +205,7 @@ def budget_warning(config: dict[str, Any]) -> str | None:
         f"{config['timesteps']} agent-steps is {config['task']}'s recipe for {recipe['n_agents']} agents; "
         f"{config['n_agents']} agents need more: a curriculum from {recipe['n_agents']} "
         f"(sb3-hgat curriculum --task {config['task']} --stages {recipe['n_agents']},{config['n_agents']}; "
-        "navigation 3 -> 7 reached 85 % at 7, from scratch on as many agent-steps 42 %; line 5 -> 10 99 against 9 %), "
+        "navigation 3 -> 7 reached 85 % at 7, from scratch on as many agent-steps 42 %; line 5 -> 10: 99 against 9 %), "
         "or --timesteps (navigation with 7: 3M, benchmarks/recipes/navigation7_3m.yaml)"
     )
 
