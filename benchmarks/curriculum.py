@@ -60,19 +60,12 @@ def zero_shot(folder: Path, sizes: list[int], episodes: int = 100) -> dict[str, 
     cache = folder / "zero_shot.json"
     if cache.is_file():
         return json.loads(cache.read_text())
-    from sb3_hgat.evaluation import evaluate
-    from sb3_hgat.experiment import EVAL_SEED, load_for_task, make_eval_envs
+    from sb3_hgat.experiment import evaluate_saved
 
     results: dict[str, dict[str, dict]] = {}
     for i, stage in enumerate(sizes[:-1]):
-        results[str(stage)] = {}
-        for n in sizes[i + 1 :]:
-            model, _ = load_for_task(
-                str(folder / f"stage-{stage}" / "model.zip"), None, n, lambda c: make_eval_envs(c, episodes)
-            )
-            env = model.get_env()
-            env.seed(EVAL_SEED)  # loading re-seeded the env with the model's training seed
-            results[str(stage)][str(n)] = evaluate(model, env, episodes).as_dict()
+        model = str(folder / f"stage-{stage}" / "model.zip")
+        results[str(stage)] = {str(n): evaluate_saved(model, episodes, n_agents=n)[0].as_dict() for n in sizes[i + 1 :]}
     cache.write_text(json.dumps(results, indent=2))
     return results
 

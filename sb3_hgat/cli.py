@@ -23,11 +23,11 @@ from sb3_hgat.experiment import (
     budget_warning,
     curriculum,
     curriculum_stages,
+    evaluate_saved,
     has_finished,
     load_for_task,
     load_hyperparams,
     make_envs,
-    make_eval_envs,
     play_episode,
     task_defaults,
     train_once,
@@ -98,15 +98,8 @@ def cmd_train(args: argparse.Namespace) -> None:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
-    from sb3_hgat.evaluation import evaluate
-
-    model, config = load_for_task(
-        args.model, args.task, args.n_agents, lambda config: make_eval_envs(config, args.episodes, args.seed)
-    )
-    env = model.get_env()
-    env.seed(args.seed)  # loading re-seeded the env with the model's training seed
-    result = evaluate(model, env, args.episodes)
-    print(f"{config['task']} with {env.n_agents} agents:")
+    result, config = evaluate_saved(args.model, args.episodes, args.task, args.n_agents, args.seed)
+    print(f"{config['task']} with {config['n_agents']} agents:")
     print(report(result))
     if args.json:
         Path(args.json).write_text(json.dumps(result.as_dict(), indent=2))

@@ -371,6 +371,19 @@ def load_for_task(path: str, task: str | None, n_agents: int | None, make_env: A
     return load_model(path, env=make_env(config)), config
 
 
+def evaluate_saved(
+    path: str, n_episodes: int, task: str | None = None, n_agents: int | None = None, seed: int = EVAL_SEED
+) -> tuple[Any, dict[str, Any]]:
+    """A saved model on ``n_episodes`` games seeded from ``seed``, on the task it records (or
+    ``task`` / ``n_agents``: another team size transfers): the Evaluation and the config."""
+    from sb3_hgat.evaluation import evaluate
+
+    model, config = load_for_task(path, task, n_agents, lambda config: make_eval_envs(config, n_episodes, seed))
+    env = model.get_env()
+    env.seed(seed)  # loading re-seeded the env with the model's training seed
+    return evaluate(model, env, n_episodes), config
+
+
 class Checkpoints(CheckpointCallback):
     """SB3's CheckpointCallback that keeps only the latest replay buffer: each is the whole buffer
     (hundreds of MB at 1M agent-steps), and a resumed run needs only the last one."""
