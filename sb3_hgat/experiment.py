@@ -196,7 +196,7 @@ def budget_warning(config: dict[str, Any]) -> str | None:
     """Why ``config``'s budget may be too small, or None: it is the budget the task's recipe gives a
     larger team (the one measured at the task's team size; navigation: 0 % at 7 agents after
     450 000), not raised. The way out it names first is the curriculum from the recipe's team
-    (navigation 3 -> 7: 85 % at 7 on 525 000 agent-steps a stage, against 42 % from scratch on
+    (navigation 3 -> 7: 88 % at 7 on 525 000 agent-steps a stage, against 47 % from scratch on
     their sum, benchmarks/results/curriculum_navigation3-7.md; line 5 -> 10: Table 3)."""
     recipe = task_defaults(config["task"], config["algo"], n_agents=config["n_agents"])
     if config["n_agents"] <= recipe["n_agents"] or config["timesteps"] != recipe["timesteps"]:
@@ -205,7 +205,7 @@ def budget_warning(config: dict[str, Any]) -> str | None:
         f"{config['timesteps']} agent-steps is {config['task']}'s recipe for {recipe['n_agents']} agents; "
         f"{config['n_agents']} agents need more: a curriculum from {recipe['n_agents']} "
         f"(sb3-hgat curriculum --task {config['task']} --stages {recipe['n_agents']},{config['n_agents']}; "
-        "navigation 3 -> 7 reached 85 % at 7, from scratch on as many agent-steps 42 %; line 5 -> 10: 99 against 9 %), "
+        "navigation 3 -> 7 reached 88 % at 7, from scratch on as many agent-steps 47 %; line 5 -> 10: 99 against 9 %), "
         "or --timesteps (navigation with 7: 3M, benchmarks/recipes/navigation7_3m.yaml)"
     )
 
