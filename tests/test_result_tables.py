@@ -90,8 +90,6 @@ def test_a_row_with_some_seeds_here_takes_the_others_from_its_summary(tmp_path, 
 
 
 def test_the_task_table_rebuilds_from_the_committed_summaries_alone(tmp_path, monkeypatch):
-    import shutil
-
     import benchmarks.tasks as tasks
 
     monkeypatch.chdir(tmp_path)  # no runs/ here: the run folders stayed on the machine that trained them
@@ -103,8 +101,6 @@ def test_the_task_table_rebuilds_from_the_committed_summaries_alone(tmp_path, mo
 
 
 def test_the_committed_task_table_is_what_its_command_builds_from_the_committed_summaries(tmp_path, monkeypatch):
-    import shutil
-
     import benchmarks.tasks as tasks
 
     monkeypatch.chdir(tmp_path)  # no runs/: the table must not need the run folders
