@@ -125,6 +125,7 @@ def cmd_curriculum(args: argparse.Namespace) -> None:
         args.verbose,
         on_stage=lambda name, result: print(f"{name}: {report(result)}"),
         compare=not args.no_compare,
+        resume=args.resume,
     )
 
 
@@ -248,6 +249,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-compare",
         action="store_true",
         help="skip the from-scratch run on the last team size (it costs as many agent-steps as all the stages)",
+    )
+    curriculum.add_argument(
+        "--resume",
+        action="store_true",
+        help="go on with the curriculum under --out, given its other arguments again: finished stages (and the "
+        "run from scratch) are kept, a killed one goes on from its last checkpoint",
     )
     curriculum.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
     curriculum.add_argument(

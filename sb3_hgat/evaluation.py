@@ -146,10 +146,19 @@ class TeamEvalCallback(EveryNTimesteps):
         self.success_threshold = success_threshold
         self.log_path = None if log_path is None else Path(log_path)
         self.history: list[tuple[int, Evaluation]] = []
+        self.stopped = False  # the success threshold met at the start
         if self.log_path is not None and self.log_path.is_file():
             for line in self.log_path.read_text().splitlines():
                 entry = json.loads(line)
                 self.history.append((entry.pop("timesteps"), Evaluation(**entry)))
+
+    def _on_training_start(self) -> None:
+        # a run killed at an evaluation goes on from that step's checkpoint: evaluate there, as an
+        # unbroken run did, not a VecEnv step later
+        self.stopped = not super()._on_step()
+
+    def _on_step(self) -> bool:
+        return not self.stopped and super()._on_step()
 
     def _on_event(self) -> bool:
         if self.eval_seed is not None:

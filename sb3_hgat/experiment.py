@@ -11,6 +11,7 @@ as DEFAULTS, then the algorithm's section (ALGORITHM_DEFAULTS), then the task's 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import shutil
 import time
@@ -642,8 +643,9 @@ def curriculum(
     """Train stage by stage over growing teams (``stages``: each stage's config, its team size
     included), the weights carried over (a stage ends at its budget or at ``threshold`` S%), then,
     with ``compare``, spend the whole budget from scratch on the last stage's config.
-    ``on_stage(name, result)`` hears each result. With ``resume``, finished stages are kept and a
-    killed one goes on from its last checkpoint. Writes and returns curriculum.json."""
+    ``on_stage(name, result)`` hears each result. With ``resume``, finished runs (stages and the
+    run from scratch) are kept and a killed one goes on from its last checkpoint. Writes and
+    returns curriculum.json."""
     if len(stages) < 2:
         raise ConfigError("a curriculum needs at least two team sizes, like 5,10")
     model, rows = None, []
@@ -666,12 +668,20 @@ def curriculum(
         rows.append({"stage": n, **summary})  # with the stage's evaluations (``history``)
     report: dict[str, Any] = {"stages": rows}
     if compare:
+        from sb3_hgat.evaluation import Evaluation
+
+        metrics = [field.name for field in dataclasses.fields(Evaluation)]  # the run's final evaluation
         scratch_config = dict(stages[-1], timesteps=sum(r["timesteps"] for r in rows))
         n = scratch_config["n_agents"]
-        _, scratch, _ = train_once(scratch_config, out / f"scratch-{n}", progress_bar, verbose=verbose)
-        if on_stage:
-            on_stage(f"from scratch N={n}, same {scratch_config['timesteps']} agent-steps", scratch)
-        report["scratch"] = {"n_agents": n, **scratch.as_dict()}
+        folder = out / f"scratch-{n}"
+        if resume and has_finished(folder):
+            summary = json.loads((folder / "evaluation.json").read_text())
+        else:
+            killed = resume and has_checkpoints(folder)
+            _, scratch, summary = train_once(scratch_config, folder, progress_bar, verbose=verbose, resume=killed)
+            if on_stage:
+                on_stage(f"from scratch N={n}, same {scratch_config['timesteps']} agent-steps", scratch)
+        report["scratch"] = {"n_agents": n, **{key: summary[key] for key in metrics}}
     (out / "curriculum.json").write_text(json.dumps(report, indent=2))
     return report
 

@@ -164,6 +164,33 @@ def test_curriculum_without_the_comparison_trains_only_the_stages(tmp_path, tiny
     assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["stage-3", "stage-4"]
 
 
+def test_a_curriculum_killed_in_its_run_from_scratch_resumes_there_and_keeps_its_stages(
+    tmp_path, tiny_yaml, monkeypatch, capsys
+):
+    out = tmp_path / "curriculum"
+    argv = ["curriculum", "--task", "line", "--stages", "3,4", "--timesteps-per-stage", "400", "--eval-freq", "200"]
+    argv += ["--eval-episodes", "2", "--hyperparams", tiny_yaml, "--out", str(out), "--no-progress-bar"]
+    killed_at_evaluation(monkeypatch, kill_at=6)  # two evaluations a stage, then the run from scratch's second
+    with pytest.raises(KeyboardInterrupt):
+        main(argv)
+    monkeypatch.undo()
+    assert not (out / "curriculum.json").exists() and not (out / "scratch-4" / "model.zip").exists()
+    stage = out / "stage-4" / "model.zip"
+    trained = stage.read_bytes()
+    capsys.readouterr()
+    assert main([*argv, "--resume"]) == 0
+    assert "resuming at 600 agent-steps" in capsys.readouterr().out  # from the run from scratch's checkpoint
+    assert stage.read_bytes() == trained  # the finished stages are kept, not trained again
+    report = json.loads((out / "curriculum.json").read_text())
+    assert [row["stage"] for row in report["stages"]] == [3, 4] and report["scratch"]["n_agents"] == 4
+    scratch = json.loads((out / "scratch-4" / "evaluation.json").read_text())
+    assert scratch["timesteps"] == 808 and report["scratch"]["success_rate"] == scratch["success_rate"]
+    # the kill came at 600, where a checkpoint had just been saved: the resumed run evaluates there
+    assert [h["timesteps"] for h in scratch["history"]] == [200, 400, 600, 800]  # an unbroken run's schedule
+    assert main([*argv, "--resume"]) == 0  # all finished: nothing trains again
+    assert json.loads((out / "curriculum.json").read_text()) == report
+
+
 def test_help_states_each_default_once(capsys):
     with pytest.raises(SystemExit):
         main(["train", "--help"])
