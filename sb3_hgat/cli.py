@@ -115,7 +115,10 @@ def cmd_curriculum(args: argparse.Namespace) -> None:
         settings["seed"] = args.seed
     if args.eval_freq is not None:
         settings["eval_freq"] = args.eval_freq
-    stages, per_stage = curriculum_stages(sizes, args.task, args.algo, args.hyperparams, **settings)
+    later = {} if args.carried_lr is None else {"algorithm": {"learning_rate": args.carried_lr}}
+    stages, per_stage = curriculum_stages(sizes, args.task, args.algo, args.hyperparams, later, **settings)
+    # the run from scratch gets the last team's settings, not those for carried-over weights
+    scratch = curriculum_stages(sizes, args.task, args.algo, args.hyperparams, **settings)[0][-1]
     curriculum(
         stages,
         args.timesteps_per_stage or per_stage,
@@ -126,6 +129,7 @@ def cmd_curriculum(args: argparse.Namespace) -> None:
         on_stage=lambda name, result: print(f"{name}: {report(result)}"),
         compare=not args.no_compare,
         resume=args.resume,
+        scratch=scratch,
     )
 
 
@@ -239,6 +243,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--timesteps-per-stage",
         type=int,
         help="budget of each stage (default: the last team's, the task's budget scaled by team size, over the stages)",
+    )
+    curriculum.add_argument(
+        "--carried-lr",
+        type=float,
+        help="learning rate of every stage after the first, which start from carried-over weights (default: the "
+        "settings'; navigation 7 -> 11 ended at 52 %% with 1e-4, 38 %% with 1e-3)",
     )
     curriculum.add_argument("--eval-episodes", type=int, default=100, help="episodes per evaluation")
     curriculum.add_argument("--eval-freq", type=int, help=f"agent-steps between evaluations (default {d['eval_freq']})")

@@ -458,12 +458,18 @@ def rollout_steps(model: Any) -> int:
     return frequency if unit == TrainFrequencyUnit.STEP else 1
 
 
+START = "start.zip"  # the weights a curriculum's stage starts from, carried over from the stage before
+
+
 def choose_checkpoint(folder: Path, last: int = 5, episodes: int = 50, test_episodes: int = 100) -> dict:
     """The best of the run's ``last`` checkpoints by S% (return breaking ties) on ``episodes``
     validation games (seeds VALIDATION_SEED+), copied to ``best_model.zip``, and its metrics on
     ``test_episodes`` held-out games (EVAL_SEED+). The policies swing between evaluations, so
     the final model alone is a draw; as SB3's ``EvalCallback(best_model_save_path=...)``, but
-    chosen on games the reported S% does not come from. Kept in ``selection.json``."""
+    chosen on games the reported S% does not come from. A run that started from carried-over
+    weights (a curriculum's stage: ``start.zip``) has that start among the candidates, at 0
+    agent-steps: training at a larger team can lose what the weights brought. Kept in
+    ``selection.json``."""
     cached = folder / "selection.json"
     if cached.is_file():
         return json.loads(cached.read_text())
@@ -471,6 +477,8 @@ def choose_checkpoint(folder: Path, last: int = 5, episodes: int = 50, test_epis
 
     found = checkpoints(folder)[-last:]
     config = model_config(load_model(str(found[-1][1])), None, None)
+    if (folder / START).is_file():
+        found.insert(0, (0, folder / START))
 
     def play(path: Path, env: Any, seed: int, n_episodes: int) -> Any:
         model = load_model(str(path), env=env)
@@ -594,6 +602,7 @@ def curriculum_stages(
     task: str | None = None,
     algo: str | None = None,
     hyperparams: str | None = None,
+    later: dict[str, Any] | None = None,
     **settings: Any,
 ) -> tuple[list[dict[str, Any]], int]:
     """The curriculum's default stages over team ``sizes`` and their budget per stage, for
@@ -611,11 +620,14 @@ def curriculum_stages(
 
     The recipe is the task's defaults with ``hyperparams`` (a YAML file) on top. ``settings`` go on
     top of every stage as given, a dict merged into its section: ``seed=1``, ``eval_freq=...``, or
-    ``algorithm={"batch_size": 512}`` to hold one batch at every stage.
+    ``algorithm={"batch_size": 512}`` to hold one batch at every stage; ``later`` on top of every
+    stage after the first, which start from carried-over weights: ``{"algorithm": {"learning_rate":
+    1e-4}}`` (navigation 7 -> 11: 51.7 ± 4.0 % at the end against 37.7 ± 5.2 at 1e-3).
     """
     if len(sizes) < 2:
         raise ConfigError(f"a curriculum needs at least two team sizes, like 5,10; got {sizes}")
-    unknown = set(settings) - set(DEFAULTS)
+    later = later or {}
+    unknown = (set(settings) | set(later)) - set(DEFAULTS)
     if unknown:
         raise ConfigError(f"unknown settings {sorted(unknown)}; known: {', '.join(DEFAULTS)}")
     recipe = load_hyperparams(hyperparams, task, algo, shared=True)
@@ -625,7 +637,7 @@ def curriculum_stages(
         config = load_hyperparams(hyperparams, task, algo, n, shared=True)
         if batch is not None:
             config["algorithm"]["batch_size"] = scale_to_team(batch, recipe["n_agents"], n)
-        stages.append(deep_update(config, settings))
+        stages.append(deep_update(deep_update(config, settings), later if stages else {}))
     return stages, scale_to_team(recipe["timesteps"], recipe["n_agents"], sizes[-1]) // len(sizes)
 
 
@@ -639,10 +651,12 @@ def curriculum(
     on_stage: Any = None,
     compare: bool = True,
     resume: bool = False,
+    scratch: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Train stage by stage over growing teams (``stages``: each stage's config, its team size
     included), the weights carried over (a stage ends at its budget or at ``threshold`` S%), then,
-    with ``compare``, spend the whole budget from scratch on the last stage's config.
+    with ``compare``, spend the whole budget from scratch on the last stage's config (or ``scratch``:
+    the last team's without what only carried-over weights get).
     ``on_stage(name, result)`` hears each result. With ``resume``, finished runs (stages and the
     run from scratch) are kept and a killed one goes on from its last checkpoint. Writes and
     returns curriculum.json."""
@@ -659,7 +673,7 @@ def curriculum(
         else:
             killed = resume and has_checkpoints(folder)
             if model is not None and not killed:
-                model = carry_over(model, make_envs(stage, seed=stage["seed"]), out / "carry.zip", stage)
+                model = carry_over(model, make_envs(stage, seed=stage["seed"]), folder / START, stage)
             model, result, summary = train_once(
                 stage, folder, progress_bar, None if killed else model, threshold, verbose, resume=killed
             )
@@ -671,7 +685,7 @@ def curriculum(
         from sb3_hgat.evaluation import Evaluation
 
         metrics = [field.name for field in dataclasses.fields(Evaluation)]  # the run's final evaluation
-        scratch_config = dict(stages[-1], timesteps=sum(r["timesteps"] for r in rows))
+        scratch_config = dict(scratch or stages[-1], timesteps=sum(r["timesteps"] for r in rows))
         n = scratch_config["n_agents"]
         folder = out / f"scratch-{n}"
         if resume and has_finished(folder):

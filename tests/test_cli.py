@@ -148,11 +148,24 @@ def test_curriculum_carries_the_weights_across_team_sizes(tmp_path, tiny_yaml):
         "--out",
         str(out),
         "--no-progress-bar",
+        "--carried-lr",
+        "5e-4",
     ]
     assert main(argv) == 0
     report = json.loads((out / "curriculum.json").read_text())
     assert [row["stage"] for row in report["stages"]] == [3, 4] and report["scratch"]["n_agents"] == 4
+    rates = [
+        yaml.safe_load((out / f"{run}/hyperparams.yaml").read_text())["algorithm"]["learning_rate"]
+        for run in ("stage-3", "stage-4", "scratch-4")
+    ]
+    assert rates == [1e-3, 5e-4, 1e-3]  # the run from scratch has the last team's own settings
     assert HGATSAC.load(out / "stage-4" / "model.zip").n_agents == 4
+    # the carried-over weights a stage starts from are a candidate of its chosen checkpoint, at 0 agent-steps
+    candidates = {n: report["stages"][i]["chosen_checkpoint"]["validation"] for i, n in enumerate((3, 4))}
+    assert candidates[4][0]["timesteps"] == 0 and all(c["timesteps"] > 0 for c in candidates[3] + candidates[4][1:])
+    start = HGATSAC.load(out / "stage-4" / "start.zip")
+    for a, b in zip(start.policy.parameters(), HGATSAC.load(out / "stage-3" / "model.zip").policy.parameters()):
+        torch.testing.assert_close(a, b)
 
 
 def test_curriculum_without_the_comparison_trains_only_the_stages(tmp_path, tiny_yaml):
@@ -331,10 +344,15 @@ def test_curriculum_stages_give_python_callers_the_commands_defaults(tmp_path):
     held, _ = curriculum_stages([5, 10], "line", algorithm={"batch_size": 300, "learning_rate": 5e-4})
     assert [(s["algorithm"]["batch_size"], s["algorithm"]["train_freq"]) for s in held] == [(300, 1), (300, 1)]
     assert held[0]["algorithm"] is not held[1]["algorithm"] and held[1]["algorithm"]["learning_rate"] == 5e-4
+    carried, _ = curriculum_stages([3, 4, 5], "line", later={"algorithm": {"learning_rate": 1e-4}}, seed=3)
+    assert [s["algorithm"]["learning_rate"] for s in carried] == [1e-3, 1e-4, 1e-4]  # the stages carried over
+    assert all(s["seed"] == 3 and s["algorithm"]["tau"] == 0.005 for s in carried)  # all else as given
     with pytest.raises(ConfigError, match="at least two team sizes"):
         curriculum_stages([5], "line")
     with pytest.raises(ConfigError, match=r"unknown settings \['batch'\]"):
         curriculum_stages([5, 10], "line", batch=512)
+    with pytest.raises(ConfigError, match=r"unknown settings \['lr'\]"):
+        curriculum_stages([5, 10], "line", later={"lr": 1e-4})
 
 
 OFF_POLICY = {"learning_starts": 200, "batch_size": 64}
