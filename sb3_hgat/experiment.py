@@ -692,9 +692,9 @@ def curriculum(
             summary = json.loads((folder / "evaluation.json").read_text())
         else:
             killed = resume and has_checkpoints(folder)
-            _, scratch, summary = train_once(scratch_config, folder, progress_bar, verbose=verbose, resume=killed)
+            _, result, summary = train_once(scratch_config, folder, progress_bar, verbose=verbose, resume=killed)
             if on_stage:
-                on_stage(f"from scratch N={n}, same {scratch_config['timesteps']} agent-steps", scratch)
+                on_stage(f"from scratch N={n}, same {scratch_config['timesteps']} agent-steps", result)
         report["scratch"] = {"n_agents": n, **{key: summary[key] for key in metrics}}
     (out / "curriculum.json").write_text(json.dumps(report, indent=2))
     return report
