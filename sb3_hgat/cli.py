@@ -107,7 +107,11 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
 
 def cmd_curriculum(args: argparse.Namespace) -> None:
     try:
-        sizes = [int(n) for n in args.stages.split(",")]
+        if args.stages is None:  # the settings' own team, then twice as many
+            n = load_hyperparams(args.hyperparams, args.task, args.algo)["n_agents"]
+            sizes = [n, 2 * n]
+        else:
+            sizes = [int(n) for n in args.stages.split(",")]
     except ValueError as error:
         raise ConfigError(f"--stages must be team sizes separated by commas, like 5,10; got {args.stages!r}") from error
     settings: dict[str, Any] = {"eval_episodes": args.eval_episodes}
@@ -229,8 +233,8 @@ def build_parser() -> argparse.ArgumentParser:
     curriculum.add_argument("--algo", help=f"{algos} (default {d['algo']})")
     curriculum.add_argument(
         "--stages",
-        default="5,10",
-        help="team sizes, comma separated; each stage's batch holds as many whole teams as the settings' batch "
+        help="team sizes, comma separated (default: the settings' team, then twice it: line 5,10, navigation 3,6; "
+        "navigation 3,7 is measured); each stage's batch holds as many whole teams as the settings' batch "
         "at their own team size (line: 256 agent rows at 5 agents, 512 at 10)",
     )
     curriculum.add_argument(
