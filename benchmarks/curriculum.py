@@ -31,6 +31,7 @@ from pathlib import Path
 import yaml
 
 from benchmarks.attempts import cpu_model
+from benchmarks.main_job import runs_elsewhere
 from benchmarks.stats import mean_std
 
 RESULTS = Path(__file__).parent / "results"
@@ -172,11 +173,9 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(f"--stages must be team sizes separated by commas, like 3,7; got {args.stages!r}")
     name = args.name or f"curriculum_{args.task}{'-'.join(map(str, stages))}"
     runs, summary_path = Path("runs") / name, RESULTS / f"{name}.json"
-    elsewhere = []
+    elsewhere = runs_elsewhere(summary_path, runs, finished_seeds)
     if summary_path.is_file():
         held = json.loads(summary_path.read_text())
-        here = set(finished_seeds(runs))
-        elsewhere = [run for run in held["runs"] if run["seed"] not in here]
         if not args.aggregate_only and (held["task"], held["stages"]) != (args.task, stages):
             raise SystemExit(
                 f"error: {summary_path} holds {held['task']} over stages {held['stages']}, not {args.task} over "

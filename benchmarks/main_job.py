@@ -21,6 +21,7 @@ import json
 import os
 import subprocess
 import sys
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -98,12 +99,12 @@ def summarise(runs: Path, task: str | None, hyperparams: str | None, elsewhere: 
     }
 
 
-def runs_elsewhere(summary: Path, runs: Path) -> list[dict]:
-    """The runs ``summary`` (a committed summary) holds of seeds that did not finish under ``runs``:
-    run folders stay on the machine that ran them."""
+def runs_elsewhere(summary: Path, runs: Path, finished: Callable[[Path], list[int]] = finished_seeds) -> list[dict]:
+    """The runs ``summary`` (a committed summary) holds of seeds that did not finish under ``runs``
+    (``finished(runs)`` lists those that did): run folders stay on the machine that ran them."""
     if not summary.is_file():
         return []
-    here = set(finished_seeds(runs))
+    here = set(finished(runs))
     return [run for run in json.loads(summary.read_text())["runs"] if run["seed"] not in here]
 
 
