@@ -2,16 +2,18 @@
 on the larger teams before it trains there.
 
     python -m benchmarks.curriculum --task navigation --stages 3,7 [--seeds 0 1 2] [--workers 2]
-                                    [--compare] [--hyperparams FILE] [--name curriculum_navigation3-7]
+                                    [--compare] [--hyperparams FILE] [--carried-lr LR]
+                                    [--name curriculum_navigation3-7]
     python -m benchmarks.curriculum --name NAME --aggregate-only   # rebuild the summary
 
 Each seed is the whole command, ``sb3-hgat curriculum --task T --stages S --seed S --out
-runs/<name>/seed<S>`` (``--no-compare`` unless ``--compare``); a seed with its ``curriculum.json``
-is finished and not run again. Every stage's final model is also evaluated, before any training
-there, on each later stage's team size (the weights carried over unchanged, 100 held-out games;
-cached in ``seed<S>/zero_shot.json``). A run from scratch on the last team is read where it is:
-the command's own comparison, or ``sb3-hgat train --hyperparams seed<S>/stage-<N>/hyperparams.yaml
---timesteps <all stages'> --seed S --out runs/<name>/seed<S>/scratch-<N>``, the same run.
+runs/<name>/seed<S> --resume`` (``--no-compare`` unless ``--compare``); a seed with its
+``curriculum.json`` is finished and not run again, a killed one goes on. Every stage's final
+model is also evaluated, before any training there, on each later stage's team size (the weights
+carried over unchanged, 100 held-out games; cached in ``seed<S>/zero_shot.json``). A run from
+scratch on the last team is read where it is: the command's own comparison, or ``sb3-hgat train
+--hyperparams seed<S>/stage-<N>/hyperparams.yaml --timesteps <all stages'> --seed S --out
+runs/<name>/seed<S>/scratch-<N>``, the same run.
 
 The summary, ``benchmarks/results/<name>.json`` with ``<name>.md``, holds per seed every stage's
 evaluation and training minutes, the zero-shot results and the run from scratch, and mean ± std
@@ -38,17 +40,34 @@ RESULTS = Path(__file__).parent / "results"
 
 
 def curriculum_command(
-    task: str, stages: list[int], seed: int, out: Path, compare: bool, hyperparams: str | None = None
+    task: str,
+    stages: list[int],
+    seed: int,
+    out: Path,
+    compare: bool,
+    hyperparams: str | None = None,
+    carried_lr: float | None = None,
 ) -> list[str]:
     command = ["sb3-hgat", "curriculum", "--task", task, "--stages", ",".join(map(str, stages))]
     command += ["--hyperparams", hyperparams] if hyperparams else []
+    command += ["--carried-lr", str(carried_lr)] if carried_lr is not None else []
     return command + ["--seed", str(seed), "--out", str(out)] + ([] if compare else ["--no-compare"])
 
 
-def run_seed(task: str, stages: list[int], seed: int, out: Path, compare: bool, hyperparams: str | None) -> None:
-    command = curriculum_command(task, stages, seed, out, compare, hyperparams)
+def run_seed(
+    task: str,
+    stages: list[int],
+    seed: int,
+    out: Path,
+    compare: bool,
+    hyperparams: str | None,
+    carried_lr: float | None = None,
+) -> None:
+    """The seed's whole curriculum; a killed one goes on (``--resume``: finished stages kept)."""
+    command = curriculum_command(task, stages, seed, out, compare, hyperparams, carried_lr)
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    subprocess.run([sys.executable, "-m", "sb3_hgat", *command[1:], "--no-progress-bar"], check=True, env=env)
+    command = [sys.executable, "-m", "sb3_hgat", *command[1:], "--no-progress-bar", "--resume"]
+    subprocess.run(command, check=True, env=env)
 
 
 def finished_seeds(runs: Path) -> list[int]:
@@ -94,13 +113,17 @@ def seed_record(folder: Path, seed: int) -> dict:
     return record
 
 
-def summarise(runs: Path, task: str, elsewhere: list[dict], hyperparams: str | None = None) -> dict:
+def summarise(
+    runs: Path, task: str, elsewhere: list[dict], hyperparams: str | None = None, carried_lr: float | None = None
+) -> dict:
     here = [seed_record(runs / f"seed{seed}", seed) for seed in finished_seeds(runs)]
     per_seed = sorted([*elsewhere, *here], key=lambda run: run["seed"])
     sizes = [stage["n_agents"] for stage in per_seed[0]["stages"]]
-    command = curriculum_command(task, sizes, 0, runs / "seedS", False, hyperparams)
+    command = curriculum_command(task, sizes, 0, runs / "seedS", False, hyperparams, carried_lr)
     summary: dict = {"command": " ".join(command).replace("--seed 0", "--seed S"), "task": task, "stages": sizes}
     summary["hyperparams"] = hyperparams
+    if carried_lr is not None:
+        summary["carried_lr"] = carried_lr
     summary["seeds"] = [run["seed"] for run in per_seed]
     for i, n in enumerate(sizes):
         rows = [run["stages"][i] for run in per_seed]
@@ -164,6 +187,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--workers", type=int, default=1, help="seeds at a time, one torch thread each")
     parser.add_argument("--compare", action="store_true", help="also train the last team from scratch")
     parser.add_argument("--hyperparams", help="YAML file of settings, as for sb3-hgat curriculum")
+    parser.add_argument("--carried-lr", type=float, help="as for sb3-hgat curriculum")
     parser.add_argument("--name", help="name of the summary and the runs folder (default curriculum_TASK<stages>)")
     parser.add_argument("--aggregate-only", action="store_true", help="only rebuild the summary")
     args = parser.parse_args(argv)
@@ -182,18 +206,19 @@ def main(argv: list[str] | None = None) -> None:
                 f"{stages}: give these runs another --name"
             )
         args.task, args.hyperparams = held["task"], args.hyperparams or held["hyperparams"]
+        args.carried_lr = args.carried_lr or held.get("carried_lr")
     if not args.aggregate_only:
         done = set(finished_seeds(runs)) | {run["seed"] for run in elsewhere}
         todo = [seed for seed in args.seeds if seed not in done]
 
         def run(seed: int) -> None:
-            run_seed(args.task, stages, seed, runs / f"seed{seed}", args.compare, args.hyperparams)
+            run_seed(args.task, stages, seed, runs / f"seed{seed}", args.compare, args.hyperparams, args.carried_lr)
 
         with ThreadPoolExecutor(max(1, args.workers)) as pool:
             list(pool.map(run, todo))
     if not finished_seeds(runs) and not elsewhere:
         raise SystemExit(f"no finished curriculum under {runs}/")
-    summary = summarise(runs, args.task, elsewhere, args.hyperparams)
+    summary = summarise(runs, args.task, elsewhere, args.hyperparams, args.carried_lr)
     summary_path.write_text(json.dumps(summary, indent=2))
     summary_path.with_suffix(".md").write_text(markdown(summary))
     print(markdown(summary))

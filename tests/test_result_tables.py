@@ -163,7 +163,7 @@ def test_the_curriculum_summary_holds_each_stage_its_untrained_transfer_and_seed
     monkeypatch.setattr(curriculum, "RESULTS", results)
     (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(TINY))
     args = ["--task", "navigation", "--stages", "2,3", "--hyperparams", "tiny.yaml", "--name", "tiny"]
-    curriculum.main([*args, "--seeds", "0"])
+    curriculum.main([*args, "--seeds", "0", "--carried-lr", "5e-4"])
     summary = json.loads((results / "tiny.json").read_text())
     run = summary["runs"][0]
     stage_3 = json.loads((tmp_path / "runs" / "tiny" / "seed0" / "stage-3" / "evaluation.json").read_text())
@@ -176,11 +176,15 @@ def test_the_curriculum_summary_holds_each_stage_its_untrained_transfer_and_seed
     row = next(line for line in (results / "tiny.md").read_text().splitlines() if line.startswith("| 0 |"))
     assert f"| {100 * untrained['success_rate']:.0f} | – |" in row
     assert "--hyperparams tiny.yaml" in summary["command"]
+    assert "--carried-lr 0.0005" in summary["command"] and summary["carried_lr"] == 5e-4
+    stage_3_algorithm = yaml.safe_load((tmp_path / "runs/tiny/seed0/stage-3/hyperparams.yaml").read_text())["algorithm"]
+    assert stage_3_algorithm["learning_rate"] == 5e-4  # the stage after the first
 
     # on a machine without the run folders a rebuild keeps the seed as the summary holds it
     shutil.rmtree(tmp_path / "runs")
     curriculum.main(["--name", "tiny", "--aggregate-only"])
     rebuilt = json.loads((results / "tiny.json").read_text())
     assert rebuilt["runs"] == summary["runs"] and rebuilt["command"] == summary["command"]
+    assert rebuilt["carried_lr"] == 5e-4
     with pytest.raises(SystemExit, match="stages \\[2, 3\\], not navigation over \\[2, 4\\]"):
         curriculum.main(["--stages", "2,4", "--name", "tiny", "--seeds", "1"])
