@@ -673,6 +673,7 @@ def curriculum(
         else:
             killed = resume and has_checkpoints(folder)
             if model is not None and not killed:
+                folder.mkdir(parents=True, exist_ok=True)  # start.zip goes there
                 model = carry_over(model, make_envs(stage, seed=stage["seed"]), folder / START, stage)
             model, result, summary = train_once(
                 stage, folder, progress_bar, None if killed else model, threshold, verbose, resume=killed

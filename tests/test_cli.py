@@ -120,6 +120,7 @@ def test_attention_writes_a_png(trained, tmp_path):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+@pytest.mark.filterwarnings("error::UserWarning")  # such as SB3's on saving into a folder not yet made
 def test_curriculum_carries_the_weights_across_team_sizes(tmp_path, tiny_yaml):
     model = HGATSAC(
         "MlpPolicy", make_vec_env("line", 3, n_envs=1), seed=0, policy_kwargs=TINY["algorithm"]["policy_kwargs"]
