@@ -252,7 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--carried-lr",
         type=float,
         help="learning rate of every stage after the first, which start from carried-over weights (default: the "
-        "settings'; navigation 7 -> 11 ended at 52 %% with 1e-4, 38 %% with 1e-3)",
+        "settings'; benchmarks/results/README.md has what 1e-4 did on navigation)",
     )
     curriculum.add_argument("--eval-episodes", type=int, default=100, help="episodes per evaluation")
     curriculum.add_argument("--eval-freq", type=int, help=f"agent-steps between evaluations (default {d['eval_freq']})")

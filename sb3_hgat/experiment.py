@@ -622,7 +622,7 @@ def curriculum_stages(
     top of every stage as given, a dict merged into its section: ``seed=1``, ``eval_freq=...``, or
     ``algorithm={"batch_size": 512}`` to hold one batch at every stage; ``later`` on top of every
     stage after the first, which start from carried-over weights: ``{"algorithm": {"learning_rate":
-    1e-4}}`` (navigation 7 -> 11: 51.7 ± 4.0 % at the end against 37.7 ± 5.2 at 1e-3).
+    1e-4}}`` (navigation 11 from 7 agents trained at 1e-3: 51.7 ± 4.0 % at the end against 37.7 ± 5.2).
     """
     if len(sizes) < 2:
         raise ConfigError(f"a curriculum needs at least two team sizes, like 5,10; got {sizes}")
