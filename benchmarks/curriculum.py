@@ -205,6 +205,11 @@ def main(argv: list[str] | None = None) -> None:
                 f"error: {summary_path} holds {held['task']} over stages {held['stages']}, not {args.task} over "
                 f"{stages}: give these runs another --name"
             )
+        if not args.aggregate_only and args.carried_lr not in (None, held.get("carried_lr")):
+            raise SystemExit(
+                f"error: {summary_path} holds runs with --carried-lr {held.get('carried_lr')}, not {args.carried_lr}: "
+                "give these runs another --name"
+            )
         args.task, args.hyperparams = held["task"], args.hyperparams or held["hyperparams"]
         args.carried_lr = args.carried_lr or held.get("carried_lr")
     if not args.aggregate_only:

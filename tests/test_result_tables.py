@@ -188,3 +188,5 @@ def test_the_curriculum_summary_holds_each_stage_its_untrained_transfer_and_seed
     assert rebuilt["carried_lr"] == 5e-4
     with pytest.raises(SystemExit, match="stages \\[2, 3\\], not navigation over \\[2, 4\\]"):
         curriculum.main(["--stages", "2,4", "--name", "tiny", "--seeds", "1"])
+    with pytest.raises(SystemExit, match="--carried-lr 0.0005, not 0.001"):  # seeds of one summary share it
+        curriculum.main(["--stages", "2,3", "--name", "tiny", "--seeds", "1", "--carried-lr", "1e-3"])
