@@ -106,14 +106,16 @@ def cmd_evaluate(args: argparse.Namespace) -> None:
 
 
 def cmd_curriculum(args: argparse.Namespace) -> None:
-    try:
-        if args.stages is None:  # the settings' own team, then twice as many
-            n = load_hyperparams(args.hyperparams, args.task, args.algo)["n_agents"]
-            sizes = [n, 2 * n]
-        else:
+    if args.stages is None:  # the settings' own team, then twice as many
+        n = load_hyperparams(args.hyperparams, args.task, args.algo)["n_agents"]
+        sizes = [n, 2 * n]
+    else:
+        try:
             sizes = [int(n) for n in args.stages.split(",")]
-    except ValueError as error:
-        raise ConfigError(f"--stages must be team sizes separated by commas, like 5,10; got {args.stages!r}") from error
+        except ValueError as error:
+            raise ConfigError(
+                f"--stages must be team sizes separated by commas, like 5,10; got {args.stages!r}"
+            ) from error
     settings: dict[str, Any] = {"eval_episodes": args.eval_episodes}
     if args.seed is not None:
         settings["seed"] = args.seed

@@ -314,6 +314,9 @@ def test_train_takes_its_team_sizes_defaults_and_a_curriculum_every_step_on_the_
     assert main(["curriculum", "--task", "line", *out]) == 0 and calls[-1] == (stages, per_stage)  # 5,10: line's
     assert main(["curriculum", "--task", "navigation", *out]) == 0
     assert [s["n_agents"] for s in calls[-1][0]] == [3, 6]  # navigation's team, then twice it
+    capsys.readouterr()
+    assert main(["curriculum", "--hyperparams", str(tmp_path / "missing.yaml"), *out]) == 2
+    assert "missing.yaml does not exist" in capsys.readouterr().err  # not taken for a bad --stages
     recipe = tmp_path / "navigation.yaml"
     recipe.write_text(yaml.safe_dump({"timesteps": 300_000}))  # navigation's own team, 3
     assert main(["curriculum", "--task", "navigation", "--stages", "3,4,6", "--hyperparams", str(recipe), *out]) == 0
