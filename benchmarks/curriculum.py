@@ -205,13 +205,18 @@ def main(argv: list[str] | None = None) -> None:
                 f"error: {summary_path} holds {held['task']} over stages {held['stages']}, not {args.task} over "
                 f"{stages}: give these runs another --name"
             )
-        if not args.aggregate_only and args.carried_lr not in (None, held.get("carried_lr")):
-            raise SystemExit(
-                f"error: {summary_path} holds runs with --carried-lr {held.get('carried_lr')}, not {args.carried_lr}: "
-                "give these runs another --name"
-            )
-        args.task, args.hyperparams = held["task"], args.hyperparams or held["hyperparams"]
-        args.carried_lr = args.carried_lr or held.get("carried_lr")
+        # the summary's runs were made with its settings: one given is refused unless the same, also
+        # for a rebuild (--aggregate-only), which would otherwise label them with it
+        for option, given, kept in (
+            ("--carried-lr", args.carried_lr, held.get("carried_lr")),
+            ("--hyperparams", args.hyperparams, held["hyperparams"]),
+        ):
+            if given not in (None, kept):
+                raise SystemExit(
+                    f"error: {summary_path} holds runs made with {option} {kept}, not {given}: "
+                    "give these runs another --name"
+                )
+        args.task, args.hyperparams, args.carried_lr = held["task"], held["hyperparams"], held.get("carried_lr")
     if not args.aggregate_only:
         done = set(finished_seeds(runs)) | {run["seed"] for run in elsewhere}
         todo = [seed for seed in args.seeds if seed not in done]

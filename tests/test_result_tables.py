@@ -190,3 +190,7 @@ def test_the_curriculum_summary_holds_each_stage_its_untrained_transfer_and_seed
         curriculum.main(["--stages", "2,4", "--name", "tiny", "--seeds", "1"])
     with pytest.raises(SystemExit, match="--carried-lr 0.0005, not 0.001"):  # seeds of one summary share it
         curriculum.main(["--stages", "2,3", "--name", "tiny", "--seeds", "1", "--carried-lr", "1e-3"])
+    for other in (["--carried-lr", "1e-3"], ["--hyperparams", "other.yaml"]):  # a rebuild keeps what the runs used
+        with pytest.raises(SystemExit, match=f"made with {other[0]} .*, not"):
+            curriculum.main(["--name", "tiny", "--aggregate-only", *other])
+        assert json.loads((results / "tiny.json").read_text()) == rebuilt
