@@ -489,7 +489,8 @@ def test_a_learning_rate_of_lin_decays_to_zero_over_the_run_and_bad_text_is_one_
     assert model.actor.optimizer.param_groups[0]["lr"] < 2e-4
     settings["algorithm"]["learning_rate"] = "1e-3"  # YAML reads 1e-3 as text: it is the number
     (tmp_path / "text.yaml").write_text(yaml.safe_dump(settings))
-    assert main(["train", "--timesteps", "300", "--hyperparams", str(tmp_path / "text.yaml"), "--out", str(out)]) == 0
+    text = ["train", "--timesteps", "300", "--hyperparams", str(tmp_path / "text.yaml"), "--no-progress-bar"]
+    assert main([*text, "--out", str(out)]) == 0
     assert HGATSAC.load(out / "model.zip").lr_schedule(0.5) == 1e-3
     settings["algorithm"]["learning_rate"] = "fast"
     (tmp_path / "bad.yaml").write_text(yaml.safe_dump(settings))
