@@ -9,6 +9,10 @@ Optional success bonus (``success_bonus=b``, off by default): b to every agent a
 success. The rule's edge is otherwise a faint signal: the distance term differs by a few hundredths
 a step between 0.1 and 0.15, and the learned teams came within 0.2 in 99.7 % of episodes but
 within 0.1 in 85.7 %.
+Optional coverage feature (``coverage=True``, off by default): each landmark's features gain its
+distance to its nearest agent, the quantity the reward and the success rule read. An observer sees
+every position, but HGAT encodes each entity alone and attends from the observer only, so without
+it no layer computes how far a landmark is from a teammate: whether someone else covers it.
 """
 
 from __future__ import annotations
@@ -31,11 +35,14 @@ class NavigationEnv(MPEGraphEnv):
         max_cycles: int = 25,
         render_mode: str | None = None,
         success_bonus: float = 0.0,
+        coverage: bool = False,
         **kwargs: Any,
     ):
         if success_bonus < 0:
             raise ValueError(f"success_bonus must be >= 0, got {success_bonus}")
         self.success_bonus = success_bonus
+        self.coverage = coverage
+        self.extra_features = {"landmarks": 1} if coverage else {}  # read by the observation builders
         raw = simple_spread_v3.raw_env(N=n_agents, max_cycles=max_cycles, continuous_actions=True)
         groups = {"agents": range(n_agents), "landmarks": range(n_agents, 2 * n_agents)}
         super().__init__(raw, groups=groups, max_cycles=max_cycles, render_mode=render_mode, **kwargs)
@@ -51,6 +58,14 @@ class NavigationEnv(MPEGraphEnv):
         n = self.n_agents
         agents, landmarks = self.pos[:n], self.pos[n:]
         self.nearest = np.sqrt(np.square(agents[None] - landmarks[:, None]).sum(-1)).min(axis=1)  # (L,)
+
+    def entity_features(self) -> dict[str, np.ndarray]:
+        """With ``coverage``: each landmark's distance to its nearest agent."""
+        if not self.coverage:
+            return {}
+        features = np.zeros((len(self.world.entities), 1), dtype=np.float32)
+        features[self.n_agents : 2 * self.n_agents, 0] = self.nearest
+        return {"landmarks": features}
 
     def success_distance(self) -> float:
         """The least covered landmark's distance to its nearest agent."""
@@ -86,6 +101,12 @@ def scripted_navigation(observations: np.ndarray, n_agents: int, gain: float = 4
     from sb3_hgat.layout import EntityGroup, EntityLayout
 
     layout = EntityLayout(4, (EntityGroup("agents", n_agents - 1, 4), EntityGroup("landmarks", n_agents, 4)))
+    if observations.shape[-1] != layout.flat_dim:
+        raise ValueError(
+            f"observations of size {observations.shape[-1]}, but navigation with {n_agents} agents and the "
+            f"default observation gives {layout.flat_dim}: the scripted team reads plain observations "
+            "(no coverage, radius, nearest_k or max_entities)"
+        )
     own, groups = layout.unpack(observations)
     pos, vel = own[:, :2], own[:, 2:]
     landmarks = pos[:, None, :] + groups["landmarks"].features[..., :2]  # absolute, (A, L, 2)

@@ -287,6 +287,25 @@ def test_pursuers_observe_which_prey_are_caught():
     assert flags(observations).tolist() == [0, 0]  # a new episode: nothing caught
 
 
+def test_navigation_coverage_feature_is_each_landmarks_distance_to_its_nearest_agent():
+    plain, covered = make_env("navigation", 3), make_env("navigation", 3, coverage=True)
+    layout = layout_of(covered.observation_space("agent_0"))
+    assert layout.groups[1].name == "landmarks" and layout.groups[1].n_features == 5
+    plain.reset(seed=0)
+    covered.reset(seed=0)
+    landmarks = covered.pos[3:]
+    agents = np.array([landmarks[0] + [0.05, 0.0], landmarks[0] - [0.0, 0.3], [0.9, 0.9]])
+    place(covered, np.concatenate([agents, landmarks]))
+    place(plain, np.concatenate([agents, landmarks]))
+    expected = np.linalg.norm(landmarks[:, None] - agents[None], axis=-1).min(axis=1)
+    plain_layout = layout_of(plain.observation_space("agent_0"))
+    for name in covered.possible_agents:
+        features = layout.unpack(covered._observations()[name])[1]["landmarks"].features
+        reference = plain_layout.unpack(plain._observations()[name])[1]["landmarks"].features
+        np.testing.assert_allclose(features[:, -1], expected, rtol=1e-6)  # the same for every observer
+        np.testing.assert_array_equal(features[:, :4], reference)  # the plain features unchanged
+
+
 @pytest.mark.parametrize(
     "task, n_agents, kwargs",
     [
