@@ -41,7 +41,6 @@ class NavigationEnv(MPEGraphEnv):
         if success_bonus < 0:
             raise ValueError(f"success_bonus must be >= 0, got {success_bonus}")
         self.success_bonus = success_bonus
-        self.coverage = coverage
         self.extra_features = {"landmarks": 1} if coverage else {}  # read by the observation builders
         raw = simple_spread_v3.raw_env(N=n_agents, max_cycles=max_cycles, continuous_actions=True)
         groups = {"agents": range(n_agents), "landmarks": range(n_agents, 2 * n_agents)}
@@ -61,7 +60,7 @@ class NavigationEnv(MPEGraphEnv):
 
     def entity_features(self) -> dict[str, np.ndarray]:
         """With ``coverage``: each landmark's distance to its nearest agent."""
-        if not self.coverage:
+        if not self.extra_features:
             return {}
         features = np.zeros((len(self.world.entities), 1), dtype=np.float32)
         features[self.n_agents : 2 * self.n_agents, 0] = self.nearest
