@@ -10,19 +10,12 @@ different CPUs do not compare.
 from __future__ import annotations
 
 import json
-import platform
 import time
 from pathlib import Path
 
+from sb3_hgat.provenance import cpu_model
 
-def cpu_model() -> str:
-    """The CPU's model name (Linux's /proc/cpuinfo), else what ``platform`` knows."""
-    cpuinfo = Path("/proc/cpuinfo")
-    if cpuinfo.is_file():
-        for line in cpuinfo.read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    return platform.processor() or platform.machine()
+__all__ = ["attempt_cpus", "cpu_model", "kept_seconds", "record_attempt", "written_wall_clock"]
 
 
 def record_attempt(out: Path) -> None:

@@ -44,6 +44,7 @@ import yaml
 
 from benchmarks.attempts import attempt_cpus, cpu_model, kept_seconds, record_attempt, written_wall_clock
 from benchmarks.stats import mean_std
+from sb3_hgat.provenance import has_provenance, provenance
 
 RESULTS = Path(__file__).parent / "results"
 METHODS = ("maddpg", "g2anet", "dgn", "maac", "hgatsac", "sac", "ppo")
@@ -189,6 +190,7 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
         _, _, result = train_once(config, out, progress_bar=False, resume=has_checkpoints(out))
     minutes = kept_seconds(out) / 60 + adopted_minutes
     result.update(algo=algo, task=task, n_agents=n_agents, seed=seed, budget=budget, minutes=minutes, cpus=cpus)
+    result.update(settings=as_written(config), provenance=provenance())
     path = results / "paper_runs" / budget / f"{name}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=2))
@@ -241,6 +243,9 @@ def adopt_main_jobs(results: Path, runs: Path = Path("runs")) -> list[str]:
     for finished in sorted(runs.glob("main_job_*/seed*/wall_clock.json")):
         folder = finished.parent
         result = json.loads((folder / "evaluation.json").read_text())
+        if not has_provenance(result):  # its code is not known: a cell must be today's
+            print(f"not adopted: {folder} records no commit and settings (run it again)")
+            continue
         seed = int(folder.name.removeprefix("seed"))
         settings = run_settings(folder)
         if settings != laptop_cell_settings(result["task"], result["n_agents"], seed):
@@ -325,8 +330,16 @@ def machines(runs: list[dict]) -> str:
 
 
 def cell_runs(runs: dict[str, dict], algo: str, task: str, n: int, seeds: list[int]) -> list[dict]:
-    """The finished runs of one cell (method, task, team size), in the order of ``seeds``."""
-    return [runs[k] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
+    """The finished runs of one cell (method, task, team size), in the order of ``seeds``: those
+    that record their commit and settings where the cell has any, so that no cell mixes them
+    with runs of unknown code (``legacy``)."""
+    found = [runs[k] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
+    return [r for r in found if has_provenance(r)] or found
+
+
+def legacy(found: list[dict]) -> str:
+    """The mark of a cell whose runs predate the provenance record (their code is not known)."""
+    return " †" if found and not has_provenance(found[0]) else ""
 
 
 def return_table(
@@ -349,7 +362,7 @@ def return_table(
             near = mean_std([r.get("within", {}).get("0.2", np.nan) for r in found], 100)
             ours = mean_std([r["mean_return"] for r in found]) + ("" if near == "n/a" else f" / {near}")
             ours += f" [{len(found)} of {len(seeds)} seeds]" if len(found) < len(seeds) else ""
-            row.append(ours if found else "not run")
+            row.append(ours + legacy(found) if found else "not run")
         lines.append("| " + " | ".join(row) + " |")
     return lines
 
@@ -411,6 +424,7 @@ def table_markdown(
                 ours = (
                     f"{mean_std([100 * r['success_rate'] for r in found])} / {mean_std([r['mel'] for r in found])}"
                     + (f" [{len(found)} of {len(seeds)} seeds]" if len(found) < len(seeds) else "")
+                    + legacy(found)
                     if found
                     else "not run"
                 )
@@ -427,6 +441,7 @@ def table_markdown(
         "",
         f"Budget `{budget}`; seeds {', '.join(map(str, seeds))}; each run evaluated on held-out games (seeds 10000+),",
         "the evaluation count of the budget (100 for laptop and paper); mean ± std over the seeds that finished.",
+        "† the cell's runs predate the record of commit and settings in each run JSON: their code is not known.",
         f"Wall-clock: {sum(r['minutes'] for r in counted):.1f} min of runs in all ({len(counted)} runs, one torch"
         f" thread each), {machines(counted)}.",
         f"Command: `python -m benchmarks.paper --table {table} --budget {budget} --seeds {' '.join(map(str, seeds))}`.",

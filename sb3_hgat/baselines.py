@@ -30,11 +30,17 @@ class MAAC(HGATSAC):
 
 
 class DGN(HGATSAC):
-    """DGN (Jiang et al., ICLR 2020): graph convolution by multi-head attention over all entities
-    at one level (no groups, no inter-group attention), two stacked layers whose outputs are
-    concatenated with the encoding before the heads. Kept: the encoder and its per-agent
-    (local) Q values. Changed: DGN learns discrete Q values; here a SAC actor and critic read the
-    encoder (trained by the critic's loss, as HGATSAC's), for MPE2's continuous actions."""
+    """DGN (Jiang et al., ICLR 2020): each agent encodes its own observation, then two relation
+    kernels (multi-head dot-product attention) convolve over the latent features of itself and its
+    k nearest teammates, each layer over the layer before, so the receptive field grows a hop a
+    layer; the encoding and both layers' outputs, concatenated, feed the per-agent heads
+    (:class:`sb3_hgat.extractors.DGNExtractor`). Kept: the convolution over teammates, its
+    neighbourhood (k = 3), the concatenated read-out, one network shared by all agents, Q_i on
+    agent i's convolved features. Changed: a SAC actor and critic on those features (the encoder
+    and kernels trained by the critic's loss, as HGATSAC's encoder) instead of discrete Q-learning,
+    for MPE2's continuous actions; the encoder attends over the observation's entities instead of
+    an MLP on it, so that the weights do not depend on the team size. Left out: the temporal
+    relation regularisation (DGN's optional KL term between consecutive steps' attention)."""
 
     default_policy_kwargs: ClassVar[dict[str, Any]] = {"features_extractor_class": DGNExtractor, "critic": "local"}
 

@@ -24,6 +24,8 @@ from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.type_aliases import TrainFrequencyUnit
 
+from sb3_hgat.provenance import provenance
+
 # The main job's defaults: navigation with 3 agents, sized to finish within 10 minutes on a
 # 2-core CPU (with navigation's recipe and HGATSAC's own setting for it, below, on top). They depart
 # from the paper's (128-dim, batch 1024) for speed on CPU: 64-dim HGAT and heads, batches of 256
@@ -72,7 +74,7 @@ ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
         "ent_coef": "auto",
         "policy_kwargs": {
             "net_arch": [64, 64],
-            "features_extractor_kwargs": {"embed_dim": 64, "n_heads": 2, "hops": 2},
+            "features_extractor_kwargs": {"embed_dim": 64, "n_heads": 2, "hops": 2, "neighbours": 3},
         },
     },
     "maddpg": {**SAC_SETTINGS, "exploration_noise": 0.1, "policy_kwargs": {"net_arch": [64, 64]}},
@@ -576,6 +578,8 @@ def train_once(
         "train_seconds": round(seconds, 1),
         "eval_seed": EVAL_SEED,
         "history": [{"timesteps": t, **r.as_dict()} for t, r in evaluator.history],
+        "settings": config,
+        "provenance": provenance(),
     }
     (out / "selection.json").unlink(missing_ok=True)
     if has_checkpoints(out):

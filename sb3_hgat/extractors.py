@@ -1,4 +1,4 @@
-"""SB3 features extractors over graph observations: HGAT, its single-level ablation, and flat MLP.
+"""SB3 features extractors over graph observations: HGAT, its single-level ablation, DGN, and flat MLP.
 
 Any SB3 algorithm takes them through ``policy_kwargs``::
 
@@ -14,6 +14,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
 from sb3_hgat.hgat import HGAT, mlp
 from sb3_hgat.layout import EntityLayout, layout_of
+from sb3_hgat.relation import RelationConvolution
 
 
 def require_layout(observation_space: gym.Space) -> EntityLayout:
@@ -54,21 +55,42 @@ class GraphAttentionExtractor(HGATExtractor):
 
 
 class DGNExtractor(BaseFeaturesExtractor):
-    """DGN's encoder (Jiang et al., ICLR 2020) over the observation's entities: one level of graph
-    attention over all entities (no groups), ``hops`` stacked convolution layers, and the encoding
-    with every layer's output concatenated for the heads ((hops + 1) * embed_dim features).
+    """DGN's features (Jiang et al., ICLR 2020) for each agent of a team: a shared encoder of the
+    agent's own observation, then ``hops`` relation kernels over the ``neighbours`` nearest
+    teammates' latent features (:class:`sb3_hgat.relation.RelationConvolution`), the encoding and
+    every layer's output concatenated ((hops + 1) * embed_dim features).
 
-    :param hops: convolution layers (DGN: 2).
+    It reads whole teams: rows of ``n_agents`` observations one after the other (the team VecEnv's
+    slot order and the replay buffer's), or one agent alone (which then hears nobody). The
+    encoder is one level of attention over the observation's entities instead of DGN's MLP, so
+    that no weight depends on the team size; neighbours are ranked by the agents' positions, the
+    first two self features of the layout.
+
+    :param hops: relation kernels, one hop of the team graph each (DGN: 2).
+    :param neighbours: k, the nearest teammates each agent attends over besides itself (DGN: 3).
     """
 
-    def __init__(self, observation_space: gym.Space, embed_dim: int = 128, n_heads: int = 4, hops: int = 2) -> None:
+    def __init__(
+        self, observation_space: gym.Space, embed_dim: int = 128, n_heads: int = 4, hops: int = 2, neighbours: int = 3
+    ) -> None:
         layout = require_layout(observation_space)
-        hgat = HGAT(layout, embed_dim, n_heads, hops, hierarchical=False, readout="concat")
-        super().__init__(observation_space, hgat.out_dim)
-        self.hgat = hgat
+        convolution = RelationConvolution(embed_dim, n_heads, hops, neighbours)
+        super().__init__(observation_space, convolution.out_dim)
+        self.encoder = HGAT(layout, embed_dim, n_heads, hops=1, hierarchical=False)
+        self.convolution = convolution
+        self.n_agents = 1  # the team size: the algorithm sets it from its env
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
-        return self.hgat(observations)
+        rows = observations.shape[0]
+        n = self.n_agents if rows % self.n_agents == 0 else 1 if rows == 1 else 0
+        if not n:
+            raise ValueError(
+                f"DGN reads whole teams of {self.n_agents} agents, one after the other, or a single agent; "
+                f"got {rows} observations"
+            )
+        teams = observations.view(rows // n, n, -1)  # (B, N, D)
+        h = self.encoder(observations).view(rows // n, n, -1)  # (B, N, E)
+        return self.convolution(h, teams[..., :2]).flatten(0, 1)
 
 
 class FlatExtractor(BaseFeaturesExtractor):

@@ -147,9 +147,10 @@ class HGATSAC(TeamAlgorithm, SAC):
 
     def _setup_model(self) -> None:
         super()._setup_model()
-        for actor in (self.actor, self.policy.actor_average):
-            if actor is not None:
-                actor.n_agents = self.n_agents  # how the communicating actor splits its rows into teams
+        # how the modules that read whole teams (the communicating actor, DGN) split rows into teams
+        for module in self.policy.modules():
+            if "n_agents" in vars(module):
+                module.n_agents = self.n_agents
 
     def train(self, gradient_steps: int, batch_size: int = 1024) -> None:
         self.policy.set_training_mode(True)

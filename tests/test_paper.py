@@ -7,6 +7,7 @@ from conftest import killed_at_evaluation
 
 from benchmarks.attempts import cpu_model
 from benchmarks.paper import main
+from sb3_hgat.provenance import provenance
 
 
 def test_the_smoke_table_1_runs_every_cell_resumes_a_killed_grid_and_writes_its_table(tmp_path, capsys):
@@ -166,15 +167,18 @@ def test_the_tables_give_every_method_the_shared_settings_not_hgatsacs_own_defau
         assert curriculum_stage_config(0, budget)["algorithm"]["train_freq"] == 1
 
 
-def test_main_job_runs_become_laptop_cells_only_when_their_settings_are_the_cells(tmp_path):
+def test_main_job_runs_become_laptop_cells_only_when_their_settings_are_the_cells(tmp_path, capsys):
     import yaml
 
     from benchmarks.paper import adopt_main_jobs, cell_config, laptop_cell_settings
 
-    def finished_run(folder, task, n_agents, settings):
+    def finished_run(folder, task, n_agents, settings, recorded=True):
         folder.mkdir(parents=True)
         (folder / "hyperparams.yaml").write_text(yaml.safe_dump(settings))
-        (folder / "evaluation.json").write_text(json.dumps({"task": task, "n_agents": n_agents, "success_rate": 0.5}))
+        evaluation = {"task": task, "n_agents": n_agents, "success_rate": 0.5}
+        if recorded:  # what train_once writes today: its settings and where it comes from
+            evaluation.update(settings=settings, provenance=provenance())
+        (folder / "evaluation.json").write_text(json.dumps(evaluation))
         (folder / "wall_clock.json").write_text(json.dumps({"command_seconds": 60.0}))
 
     def adopted_cell(name, folder, task, n_agents, seed, **extra):
@@ -186,6 +190,9 @@ def test_main_job_runs_become_laptop_cells_only_when_their_settings_are_the_cell
     runs = tmp_path / "runs"
     recipe = {**cell_config("hgatsac", "navigation", 3, 0, "laptop"), "save_replay_buffer": True}
     finished_run(runs / "main_job_navigation3" / "seed0", "navigation", 3, recipe)
+    # the cell's settings, but from before runs recorded their commit: its code is not known
+    unrecorded = {**cell_config("hgatsac", "navigation", 3, 1, "laptop"), "save_replay_buffer": True}
+    finished_run(runs / "main_job_navigation3" / "seed1", "navigation", 3, unrecorded, recorded=False)
     longer = {**cell_config("hgatsac", "navigation", 7, 0, "laptop"), "timesteps": 1_500_000}
     finished_run(runs / "main_job_navigation7_long" / "seed0", "navigation", 7, longer)
     shorter = {**cell_config("hgatsac", "polygon", 4, 2, "laptop"), "timesteps": 200_000}
@@ -214,6 +221,7 @@ def test_main_job_runs_become_laptop_cells_only_when_their_settings_are_the_cell
         "hgatsac-line5-seed1", runs / "main_job_line5" / "seed1", "line", 5, 1, settings=outdated_settings
     )
     assert adopt_main_jobs(tmp_path / "results", runs) == ["hgatsac-navigation3-seed0"]
+    assert "main_job_navigation3/seed1 records no commit and settings" in capsys.readouterr().out
     adopted = json.loads((cells / "hgatsac-navigation3-seed0.json").read_text())
     assert adopted["minutes"] == 1.0 and adopted["settings"] == laptop_cell_settings("navigation", 3, 0)
     assert not stale.exists() and not outdated.exists()
@@ -260,6 +268,7 @@ def test_a_table_built_from_some_seeds_keeps_the_finished_runs_of_the_others(tmp
     cells.mkdir(parents=True)
     for seed, success in ((0, 0.5), (1, 0.7)):
         run = {"success_rate": success, "mel": 12.0, "mean_return": 1.0, "minutes": 10.0, "history": [], "seed": seed}
+        run.update(settings={}, provenance=provenance())
         (cells / f"sac-navigation3-seed{seed}.json").write_text(json.dumps(run))
     main(["--table", "1", "--seeds", "0", "--aggregate-only", "--results", str(tmp_path)])
     table = (tmp_path / "paper_table1.md").read_text()
@@ -277,7 +286,8 @@ def test_a_table_gives_each_cells_return_and_near_misses_which_tell_methods_apar
     }
     for name, (ret, within) in runs.items():
         run = {"success_rate": 0.0, "mel": float("nan"), "mean_return": ret, "within": within, "minutes": 1.0}
-        (cells / f"{name}.json").write_text(json.dumps(run | {"seed": int(name[-1]), "history": []}))
+        run.update(seed=int(name[-1]), history=[], settings={}, provenance=provenance())
+        (cells / f"{name}.json").write_text(json.dumps(run))
     argv = ["--table", "2", "--tasks", "navigation11", "--methods", "maddpg", "maac", "hgatsac", "dgn"]
     main([*argv, "--seeds", "0", "1", "--aggregate-only", "--results", str(tmp_path)])
     table = (tmp_path / "paper_table2.md").read_text()
