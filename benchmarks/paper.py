@@ -43,7 +43,7 @@ import numpy as np
 import yaml
 
 from benchmarks.attempts import attempt_cpus, cpu_model, kept_seconds, record_attempt, written_wall_clock
-from benchmarks.stats import mean_std
+from benchmarks.stats import MIN_SUCCESSES_FOR_MEL, mean_std, mel_over_runs
 from sb3_hgat.provenance import has_provenance, provenance
 
 RESULTS = Path(__file__).parent / "results"
@@ -389,14 +389,14 @@ def table_markdown(
             per_seed = " / ".join(f"{100 * r['success_rate']:.0f}" for r in rows) or "not run"
             s = mean_std([100 * r["success_rate"] for r in rows])
             near = mean_std([r.get("within", {}).get("0.1", np.nan) for r in rows], 100)  # n/a: not measured then
-            mel = mean_std([r["mel"] for r in rows])
+            mel = mel_over_runs(rows)
             lines.append(
                 f"| {label} | {per_seed} | {s} | {near} | {mel} | {len(rows)} | {paper[0]:.1f} | {paper[1]:.2f} |"
             )
         for n in (CURRICULUM_FIRST, 10):
             top = ceiling("line", n, episodes=100)
             s, mel = f"{100 * top['success_rate']:.1f}", f"{top['mel']:.1f}"
-            lines.append(f"| ceiling: scripted team, N = {n} | | {s} | | {mel} | | | |")
+            lines.append(f"| reference: scripted team, N = {n} | | {s} | | {mel} | | | |")
         budgets = sorted({sum(r["timesteps"] for r in d["stages"]) for d in done} | {r["timesteps"] for r in scratch})
         lines += ["", f"Agent-steps per run (curriculum: both stages together): {', '.join(map(str, budgets))}."]
         reused = [str(c["seed"]) for c in curricula if c.get("adopted_stages")]
@@ -422,7 +422,7 @@ def table_markdown(
                 paper_s = paper.get(algo, [None] * 4)[column]
                 paper_s = paper_s[0] if isinstance(paper_s, tuple) else paper_s
                 ours = (
-                    f"{mean_std([100 * r['success_rate'] for r in found])} / {mean_std([r['mel'] for r in found])}"
+                    f"{mean_std([100 * r['success_rate'] for r in found])} / {mel_over_runs(found)}"
                     + (f" [{len(found)} of {len(seeds)} seeds]" if len(found) < len(seeds) else "")
                     + legacy(found)
                     if found
@@ -432,7 +432,7 @@ def table_markdown(
             lines.append("| " + " | ".join(row) + " |")
         top = [ceiling(task, n, episodes=100) for task, n in cells]
         lines.append(
-            "| ceiling: scripted team / chase heuristic | "
+            "| reference: scripted team / chase heuristic | "
             + " | ".join(f"{100 * c['success_rate']:.1f} / {c['mel']:.1f}" for c in top)
             + " |"
         )
@@ -440,7 +440,12 @@ def table_markdown(
     lines += [
         "",
         f"Budget `{budget}`; seeds {', '.join(map(str, seeds))}; each run evaluated on held-out games (seeds 10000+),",
-        "the evaluation count of the budget (100 for laptop and paper); mean ± std over the seeds that finished.",
+        "the evaluation count of the budget (100 for laptop and paper); mean ± sample std (ddof 1) over the n seeds",
+        f"that finished (n = {len(seeds)} unless a cell says otherwise); a MEL only where the cell has at least"
+        f" {MIN_SUCCESSES_FOR_MEL} successful episodes (else –). The references are scripted policies, not ceilings:"
+        " learners beat them on some cells. The paper's MELs (3.7-8.2 steps) are shorter than every learner's and"
+        " reference's here on the same success rules, and the paper does not give the rule or start states that"
+        " yield them, so they are shown, not compared.",
         "† the cell's runs predate the record of commit and settings in each run JSON: their code is not known.",
         f"Wall-clock: {sum(r['minutes'] for r in counted):.1f} min of runs in all ({len(counted)} runs, one torch"
         f" thread each), {machines(counted)}.",

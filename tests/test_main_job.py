@@ -117,7 +117,7 @@ def test_a_seed_run_here_joins_the_seeds_a_summary_holds_from_elsewhere_only_wit
     main_job.main(["--seeds", "0"])
     summary = json.loads(summary_path.read_text())
     assert summary["seeds"] == [0, 1] and [run["cpus"] for run in summary["runs"]] == [["here"], ["there"]]
-    assert summary["success_rate_percent"] == "75.00 ± 25.00" and summary["command_minutes"] == "3.00 ± 1.00"
+    assert summary["success_rate_percent"] == "75.00 ± 35.36" and summary["command_minutes"] == "3.00 ± 1.41"
 
     # seeds that trained with other settings are not mixed in: nothing runs, the summary stays
     every_step = {**elsewhere, "algorithm": {**config["algorithm"], "train_freq": 1}}

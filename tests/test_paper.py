@@ -25,7 +25,7 @@ def test_the_smoke_table_1_runs_every_cell_resumes_a_killed_grid_and_writes_its_
     assert run["n_episodes"] == 4 and run["timesteps"] >= 600 and run["history"]
     table = (tmp_path / "results" / "paper_table1_smoke.md").read_text()
     assert "| MADDPG | " in table and "(53.9)" in table  # the paper's MADDPG pursuit figure beside ours
-    assert "not run" not in table and "ceiling: scripted team / chase heuristic" in table
+    assert "not run" not in table and "reference: scripted team / chase heuristic" in table
     assert (tmp_path / "results" / "paper_table1_smoke.png").is_file()
     assert f"on {cpu_model()} (28 runs)" in table  # the minutes say which CPU they are from
 
@@ -272,7 +272,7 @@ def test_a_table_built_from_some_seeds_keeps_the_finished_runs_of_the_others(tmp
         (cells / f"sac-navigation3-seed{seed}.json").write_text(json.dumps(run))
     main(["--table", "1", "--seeds", "0", "--aggregate-only", "--results", str(tmp_path)])
     table = (tmp_path / "paper_table1.md").read_text()
-    assert "| SAC (SB3, shared) | 60.0 ± 10.0 / 12.0 ± 0.0 (–) |" in table and "seeds 0, 1;" in table
+    assert "| SAC (SB3, shared) | 60.0 ± 14.1 / 12.0 ± 0.0 (–) |" in table and "seeds 0, 1;" in table
 
 
 def test_a_table_gives_each_cells_return_and_near_misses_which_tell_methods_apart_at_s_0(tmp_path):
@@ -293,9 +293,9 @@ def test_a_table_gives_each_cells_return_and_near_misses_which_tell_methods_apar
     table = (tmp_path / "paper_table2.md").read_text()
     returns = table[table.index("Return (the agents' mean reward") :].splitlines()
     row = {line.split(" | ")[0][2:]: line.split(" | ")[3] for line in returns if line.startswith("| ")}
-    assert row["HGATSAC (MAHGAC)"] == "-33.0 ± 1.0 / 3.0 ± 1.0"  # navigation N = 11, the third column
-    assert row["MAAC"] == "-48.0 ± 0.0 / 0.0 ± 0.0 [1 of 2 seeds]"
-    assert row["MADDPG"] == "-60.0 ± 0.0 [1 of 2 seeds]" and row["DGN"] == "not run"
+    assert row["HGATSAC (MAHGAC)"] == "-33.0 ± 1.4 / 3.0 ± 1.4"  # navigation N = 11, the third column
+    assert row["MAAC"] == "-48.0 / 0.0 [1 of 2 seeds]"  # one seed: no spread
+    assert row["MADDPG"] == "-60.0 [1 of 2 seeds]" and row["DGN"] == "not run"
 
 
 def test_the_plan_lists_the_runs_to_go_with_their_expected_minutes_and_runs_nothing(tmp_path, capsys):

@@ -45,7 +45,7 @@ def test_a_rebuild_replays_the_runs_here_and_keeps_the_committed_rows_of_runs_el
     assert kept in table  # its runs are on another machine: the committed line stays
     assert stale not in table  # its runs are here: replayed
     replayed = next(line for line in table if "| trained here |" in line).split(" | ")
-    assert replayed[3] == "0" and replayed[-2] == "600" and replayed[-1] == "1.0 ± 0.0 |"
+    assert replayed[3] == "0" and replayed[-2] == "600" and replayed[-1] == "1.0 |"  # one seed: no spread
     assert "| never trained | defaults | – | not run |" in "\n".join(table)
 
 
@@ -84,7 +84,7 @@ def test_a_row_with_some_seeds_here_takes_the_others_from_its_summary(tmp_path, 
     here = ablations.evaluate_runs("partly", 4)[0]
     assert row[3] == "0, 1" and row[4] == f"{100 * here['success_rate']:.0f} / 50"
     assert row[7] == ablations.mean_std([here["within"]["0.2"], 0.75], 100)
-    assert row[-1] == "1.5 ± 0.5 |"  # seed 0's minute here, seed 1's two from its summary
+    assert row[-1] == "1.5 ± 0.7 |"  # seed 0's minute here, seed 1's two from its summary
     # the summary holds the averaged actor's evaluation, or one on other games: the lines stay
     assert trained in table and other in table
 
@@ -97,7 +97,7 @@ def test_the_task_table_rebuilds_from_the_committed_summaries_alone(tmp_path, mo
     monkeypatch.setattr(tasks, "RESULTS", tmp_path)
     tasks.main(["--names", "main_job_line5"])
     line = next(row for row in (tmp_path / "tasks.md").read_text().splitlines() if row.startswith("| line | 5 |"))
-    assert "| 100 / 98 / 100 | **99.3 ± 0.9** | 100 / 99 / 100: **99.7 ± 0.5** |" in line
+    assert "| 100 / 98 / 100 | **99.3 ± 1.2** | 100 / 99 / 100: **99.7 ± 0.6** |" in line
 
 
 def test_the_committed_task_table_is_what_its_command_builds_from_the_committed_summaries(tmp_path, monkeypatch):
