@@ -8,6 +8,7 @@ from sb3_hgat.hgat_sac import HGATSAC
 from sb3_hgat.layout import EntityGroup, EntityLayout, GraphBox
 from sb3_hgat.maddpg import MADDPG
 from sb3_hgat.mpe import MPEGraphEnv
+from sb3_hgat.normalize import GraphVecNormalize
 from sb3_hgat.policies import HGATPolicy
 from sb3_hgat.vec_env import ModelOpponent, MultiAgentVecEnv
 
@@ -28,6 +29,7 @@ __all__ = [
     "FlatExtractor",
     "GraphAttentionExtractor",
     "GraphBox",
+    "GraphVecNormalize",
     "HGATExtractor",
     "HGATPolicy",
     "MPEGraphEnv",

@@ -236,7 +236,8 @@ class HGATSAC(TeamAlgorithm, SAC):
             step = bad[0]
             raise FloatingPointError(
                 f"HGATSAC diverged at update {self._n_updates + step}: critic loss {losses[0, step]}, "
-                f"actor loss {losses[1, step]}; lower the learning rate or normalise rewards (VecNormalize)"
+                f"actor loss {losses[1, step]}; lower the learning rate or normalise rewards "
+                "(VecNormalize(env, norm_obs=False), or sb3_hgat.GraphVecNormalize(env) for observations too)"
             )
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")

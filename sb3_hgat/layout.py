@@ -1,8 +1,10 @@
 """The flat observation contract: self features followed by padded, masked entity groups.
 
-Every controlled agent sees one flat float32 vector so that every SB3 tool (replay buffers,
-``VecNormalize``, plain ``SAC("MlpPolicy")``) takes it unchanged; :class:`EntityLayout` says how
-to read it back as a graph::
+Every controlled agent sees one flat float32 vector so that SB3's tools (replay buffers, plain
+``SAC("MlpPolicy")``) take it unchanged; :class:`EntityLayout` says how to read it back as a
+graph. The masks are 0/1 and must stay so: SB3's ``VecNormalize`` would rescale them with the
+features and blind the attention, so normalise graph observations with
+:class:`sb3_hgat.GraphVecNormalize`, which leaves the masks alone::
 
     [ self (S) | group 1 features (K_1 * F_1) | group 1 mask (K_1) | group 2 ... ]
 
@@ -96,6 +98,10 @@ class EntityLayout:
             out.append((g, start, mask_start, mask_start + g.max_entities))
             start = mask_start + g.max_entities
         return out
+
+    def mask_columns(self) -> np.ndarray:
+        """The flat indices of every group's mask entries: what must stay 0/1 (see :class:`GraphVecNormalize`)."""
+        return np.concatenate([np.arange(m0, end) for _, _, m0, end in self.offsets()])
 
     def unpack(self, flat: Any) -> tuple[Any, dict[str, GroupView]]:
         """Split ``flat (..., flat_dim)`` into ``self (..., S)`` and per-group views.

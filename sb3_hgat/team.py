@@ -20,7 +20,9 @@ from stable_baselines3.common.type_aliases import GymEnv
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor, is_vecenv_wrapped
 
 from sb3_hgat.buffers import MultiAgentReplayBuffer
+from sb3_hgat.extractors import FlatExtractor
 from sb3_hgat.layout import layout_of
+from sb3_hgat.normalize import check_masks_survive
 from sb3_hgat.mpe import MPEGraphEnv
 from sb3_hgat.vec_env import MultiAgentVecEnv
 
@@ -80,6 +82,7 @@ def check_team_env(env: VecEnv) -> int:
             f"the observation space {env.observation_space} carries no EntityLayout: sb3-hgat's algorithms need graph "
             "observations; build the env with envs.make_vec_env(...) or wrap an MPE2 env in sb3_hgat.mpe.MPEGraphEnv"
         )
+    check_masks_survive(env)
     return int(n_agents)
 
 
@@ -121,6 +124,14 @@ class TeamAlgorithm:
                 f"this model was trained on observations {data['observation_space']} but the env gives "
                 f"{env.observation_space}: a model transfers across team sizes (entity counts), not "
                 "across tasks with other groups or feature sizes"
+            )
+        flat = data.get("policy_kwargs", {}).get("features_extractor_class") is FlatExtractor
+        if flat and data["observation_space"].shape != env.observation_space.shape:
+            trained = (data.get("task_config") or {}).get("n_agents", data.get("n_agents"))
+            raise ValueError(
+                f"this {cls.__name__} model was trained on teams of {trained} and cannot run {env.n_agents} agents: its "
+                "MLP reads the whole flat observation, whose size grows with the team. Train a new model for this "
+                "size, or one whose features_extractor_class reads entities (HGATExtractor), which transfers"
             )
         if data["action_space"] != env.action_space:
             raise ValueError(f"the model acts in {data['action_space']}, the env expects {env.action_space}")

@@ -138,3 +138,12 @@ def test_maddpg_refuses_another_team_size_and_says_why(tmp_path):
     with pytest.raises(ValueError, match="trained on teams of 3 and cannot run 5 agents.*input grows"):
         MADDPG.load(tmp_path / "maddpg3", env=make_vec_env("navigation", 5, n_envs=1))
     assert MADDPG.load(tmp_path / "maddpg3").policy.n_agents == 3
+
+
+@pytest.mark.parametrize("algo", [MAAC, G2ANet])
+def test_flat_actor_baselines_refuse_another_team_size_and_say_why(algo, tmp_path):
+    model = algo("MlpPolicy", make_vec_env("navigation", 3, n_envs=1), policy_kwargs=FLAT)
+    model.save(tmp_path / "model3")
+    with pytest.raises(ValueError, match=f"this {algo.__name__} model was trained on teams of 3 and cannot run 5"):
+        algo.load(tmp_path / "model3", env=make_vec_env("navigation", 5, n_envs=1))
+    assert algo.load(tmp_path / "model3", env=make_vec_env("navigation", 3, n_envs=1)).n_agents == 3
