@@ -22,8 +22,8 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor, is_vecenv_wrapp
 from sb3_hgat.buffers import MultiAgentReplayBuffer
 from sb3_hgat.extractors import FlatExtractor
 from sb3_hgat.layout import layout_of
-from sb3_hgat.normalize import check_masks_survive
 from sb3_hgat.mpe import MPEGraphEnv
+from sb3_hgat.normalize import check_masks_survive
 from sb3_hgat.vec_env import MultiAgentVecEnv
 
 
@@ -129,8 +129,8 @@ class TeamAlgorithm:
         if flat and data["observation_space"].shape != env.observation_space.shape:
             trained = (data.get("task_config") or {}).get("n_agents", data.get("n_agents"))
             raise ValueError(
-                f"this {cls.__name__} model was trained on teams of {trained} and cannot run {env.n_agents} agents: its "
-                "MLP reads the whole flat observation, whose size grows with the team. Train a new model for this "
+                f"this {cls.__name__} model was trained on teams of {trained} and cannot run {env.n_agents} agents: "
+                "its MLP reads the whole flat observation, whose size grows with the team. Train a new model for this "
                 "size, or one whose features_extractor_class reads entities (HGATExtractor), which transfers"
             )
         if data["action_space"] != env.action_space:
