@@ -150,11 +150,11 @@ def evaluate_runs(name: str, episodes: int, actor: str = "averaged") -> list[dic
     """Every finished seed of ``runs/<name>/`` on the held-out games; ``actor="trained"`` plays the
     trained actor where the model has an averaged one."""
     from sb3_hgat.evaluation import evaluate
-    from sb3_hgat.experiment import EVAL_SEED, load_for_task, make_eval_envs
+    from sb3_hgat.experiment import EVAL_SEED, has_finished, load_for_task, make_eval_envs
 
     rows = []
     for folder in sorted((Path("runs") / name).glob("seed*")):
-        if not (folder / "model.zip").is_file():
+        if not has_finished(folder):  # an interrupted run leaves a model.zip too
             continue
         model, config = load_for_task(str(folder / "model.zip"), None, None, lambda c: make_eval_envs(c, episodes))
         if actor == "trained" and getattr(model.policy, "actor_average", None) is not None:

@@ -20,6 +20,7 @@ from sb3_hgat.experiment import (
     EVAL_SEED,
     TASK_DEFAULTS,
     ConfigError,
+    TrainingInterrupted,
     budget_warning,
     curriculum,
     curriculum_stages,
@@ -307,4 +308,13 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as error:
         print(f"sb3-hgat {args.command}: error: {error}", file=sys.stderr)
         return 2
+    except TrainingInterrupted as stop:
+        again = f"sb3-hgat train --resume {stop.out}" if args.command == "train" else "the same command with --resume"
+        since = f"its last checkpoint ({stop.checkpoint_steps} agent-steps)" if stop.checkpoint_steps else "the start"
+        print(
+            f"sb3-hgat {args.command}: interrupted at {stop.steps} agent-steps; the model so far is "
+            f"{stop.out}/model.zip, its evaluations {stop.out}/evaluations.jsonl. To go on from {since}: {again}",
+            file=sys.stderr,
+        )
+        return 130  # the shell's code for Ctrl-C
     return 0

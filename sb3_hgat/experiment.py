@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import inspect
 import json
 import shutil
 import time
@@ -25,6 +26,7 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.type_aliases import TrainFrequencyUnit
 
 from sb3_hgat.provenance import provenance
+from sb3_hgat.team import IncompatibleEnvError
 
 # The main job's defaults: navigation with 3 agents, sized to finish within 10 minutes on a
 # 2-core CPU (with navigation's recipe and HGATSAC's own setting for it, below, on top). They depart
@@ -140,6 +142,23 @@ VALIDATION_SEED = 20_000  # games for choosing among checkpoints, apart from bot
 
 class ConfigError(ValueError):
     """Settings that cannot make a run (an unknown task or algorithm, a bad file): one clear line."""
+
+
+class TrainingInterrupted(KeyboardInterrupt):
+    """Ctrl-C during training, after the model so far was saved as ``out/model.zip``; the run goes
+    on from its last checkpoint (``checkpoint_steps`` agent-steps, 0: none) when resumed."""
+
+    def __init__(self, out: Path, steps: int, checkpoint_steps: int) -> None:
+        super().__init__(f"interrupted at {steps} agent-steps")
+        self.out, self.steps, self.checkpoint_steps = out, steps, checkpoint_steps
+
+
+def make_run_folder(out: Path) -> None:
+    """Create a run's folder, or say in one line why it cannot be."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ConfigError(f"cannot create the run folder {out}: {error.strerror or error}") from None
 
 
 def algorithm_class(algo: str) -> type:
@@ -304,17 +323,17 @@ def new_model(config: dict[str, Any], env: Any, tensorboard_log: str | None = No
     cls = algorithm_class(config["algo"])
     if not issubclass(cls, TeamAlgorithm):
         env = VecMonitor(env)  # SB3's SAC and PPO: one policy for every slot, episodes logged per slot
-    try:
-        model = cls(
-            "MlpPolicy",
-            env,
-            seed=config["seed"],
-            tensorboard_log=tensorboard_log,
-            verbose=verbose,
-            **algorithm_kwargs(config),
+    kwargs = algorithm_kwargs(config)
+    known = inspect.signature(cls.__init__).parameters
+    takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in known.values())
+    unknown = [] if takes_any else sorted(set(kwargs) - set(known))
+    if unknown:
+        settings = sorted(name for name in known if name not in ("self", "policy", "env") and not name.startswith("_"))
+        raise ConfigError(
+            f"bad algorithm setting for {config['algo']}: {', '.join(unknown)} is not an argument of "
+            f"{cls.__name__}; known: {', '.join(settings)}"
         )
-    except TypeError as error:
-        raise ConfigError(f"bad algorithm setting for {config['algo']}: {error}") from error
+    model = cls("MlpPolicy", env, seed=config["seed"], tensorboard_log=tensorboard_log, verbose=verbose, **kwargs)
     model.task_config = task_config(config, env.n_agents)
     return model
 
@@ -349,7 +368,7 @@ def load_model(path: str, env: Any = None, **settings: Any):
     algo = (data.get("task_config") or {}).get("algo", "hgatsac")
     try:
         return algorithm_class(algo).load(file, env=env, device="cpu", **settings)
-    except ValueError as error:
+    except IncompatibleEnvError as error:
         raise ConfigError(str(error)) from error
 
 
@@ -411,9 +430,14 @@ def has_checkpoints(out: Path) -> bool:
     return any((out / "checkpoints").glob("model_*_steps.zip"))
 
 
-def checkpoints(out: Path) -> list[tuple[int, Path]]:
+def checkpoints_of(out: Path) -> list[tuple[int, Path]]:
     """The run's model checkpoints under ``out/checkpoints``, (step count, file), oldest first."""
-    found = sorted((int(p.stem.split("_")[1]), p) for p in (out / "checkpoints").glob("model_*_steps.zip"))
+    return sorted((int(p.stem.split("_")[1]), p) for p in (out / "checkpoints").glob("model_*_steps.zip"))
+
+
+def checkpoints(out: Path) -> list[tuple[int, Path]]:
+    """:func:`checkpoints_of`, refusing a run without any."""
+    found = checkpoints_of(out)
     if not found:
         raise ConfigError(f"no checkpoint under {out}/checkpoints")
     return found
@@ -523,7 +547,7 @@ def train_once(
     statistics goes to TensorBoard, and also to the terminal with ``verbose=1``."""
     from sb3_hgat.evaluation import TeamEvalCallback, evaluate
 
-    out.mkdir(parents=True, exist_ok=True)
+    make_run_folder(out)
     env = make_envs(config, seed=config["seed"])
     log = out / "evaluations.jsonl"
     if resume:
@@ -557,12 +581,17 @@ def train_once(
     (out / "hyperparams.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
     start = time.perf_counter()
     budget = config["timesteps"] - model.num_timesteps if resume else config["timesteps"]
-    model.learn(
-        budget,
-        callback=CallbackList([checkpoints, evaluator]),
-        progress_bar=progress_bar,
-        reset_num_timesteps=not resume,
-    )
+    try:
+        model.learn(
+            budget,
+            callback=CallbackList([checkpoints, evaluator]),
+            progress_bar=progress_bar,
+            reset_num_timesteps=not resume,
+        )
+    except KeyboardInterrupt:
+        model.save(out / "model")  # the weights so far, for evaluate and render; no evaluation.json: unfinished
+        last = max((steps for steps, _ in checkpoints_of(out)), default=0)
+        raise TrainingInterrupted(out, int(model.num_timesteps), last) from None
     seconds = time.perf_counter() - start
     model.save(out / "model")
     if config["save_replay_buffer"] and hasattr(model, "replay_buffer"):
@@ -677,7 +706,7 @@ def curriculum(
         else:
             killed = resume and has_checkpoints(folder)
             if model is not None and not killed:
-                folder.mkdir(parents=True, exist_ok=True)  # start.zip goes there
+                make_run_folder(folder)  # start.zip goes there
                 model = carry_over(model, make_envs(stage, seed=stage["seed"]), folder / START, stage)
             model, result, summary = train_once(
                 stage, folder, progress_bar, None if killed else model, threshold, verbose, resume=killed

@@ -26,7 +26,7 @@ from stable_baselines3.td3.policies import TD3Policy
 from torch import nn
 from torch.nn import functional as F
 
-from sb3_hgat.team import TeamAlgorithm, soft_update
+from sb3_hgat.team import IncompatibleEnvError, TeamAlgorithm, soft_update
 
 
 def own_first(team: torch.Tensor) -> torch.Tensor:
@@ -167,7 +167,7 @@ class MADDPG(TeamAlgorithm, TD3):
         super().check_new_env(data, env)
         trained = data["policy_kwargs"]["n_agents"]
         if env.n_agents != trained:
-            raise ValueError(
+            raise IncompatibleEnvError(
                 f"this MADDPG model was trained on teams of {trained} and cannot run {env.n_agents} agents: "
                 "its critic reads every agent's observation and action, so its input grows with the team. "
                 "Train a new MADDPG for this size, or use a method that transfers (HGATSAC, MAAC, DGN, G2ANet)"

@@ -86,6 +86,10 @@ def check_team_env(env: VecEnv) -> int:
     return int(n_agents)
 
 
+class IncompatibleEnvError(ValueError):
+    """A saved model cannot run the env it is loaded with (another task, a team size it cannot take)."""
+
+
 class TeamAlgorithm:
     """Mixin for an SB3 off-policy algorithm that trains one policy shared by a team."""
 
@@ -120,7 +124,7 @@ class TeamAlgorithm:
         """Refuse an env the saved model cannot run, with the reason (``data``: what was saved)."""
         saved, new = layout_of(data["observation_space"]), layout_of(env.observation_space)
         if saved is None or not saved.is_compatible(new):
-            raise ValueError(
+            raise IncompatibleEnvError(
                 f"this model was trained on observations {data['observation_space']} but the env gives "
                 f"{env.observation_space}: a model transfers across team sizes (entity counts), not "
                 "across tasks with other groups or feature sizes"
@@ -128,13 +132,13 @@ class TeamAlgorithm:
         flat = data.get("policy_kwargs", {}).get("features_extractor_class") is FlatExtractor
         if flat and data["observation_space"].shape != env.observation_space.shape:
             trained = (data.get("task_config") or {}).get("n_agents", data.get("n_agents"))
-            raise ValueError(
+            raise IncompatibleEnvError(
                 f"this {cls.__name__} model was trained on teams of {trained} and cannot run {env.n_agents} agents: "
                 "its MLP reads the whole flat observation, whose size grows with the team. Train a new model for this "
                 "size, or one whose features_extractor_class reads entities (HGATExtractor), which transfers"
             )
         if data["action_space"] != env.action_space:
-            raise ValueError(f"the model acts in {data['action_space']}, the env expects {env.action_space}")
+            raise IncompatibleEnvError(f"the model acts in {data['action_space']}, the env expects {env.action_space}")
 
     @classmethod
     def load(  # type: ignore[override]

@@ -185,10 +185,11 @@ def test_a_curriculum_killed_in_its_run_from_scratch_resumes_there_and_keeps_its
     argv = ["curriculum", "--task", "line", "--stages", "3,4", "--timesteps-per-stage", "400", "--eval-freq", "200"]
     argv += ["--eval-episodes", "2", "--hyperparams", tiny_yaml, "--out", str(out), "--no-progress-bar"]
     killed_at_evaluation(monkeypatch, kill_at=6)  # two evaluations a stage, then the run from scratch's second
-    with pytest.raises(KeyboardInterrupt):
-        main(argv)
+    assert main(argv) == 130  # Ctrl-C: no traceback
+    stopped = capsys.readouterr().err
+    assert "To go on from its last checkpoint (600 agent-steps): the same command with --resume" in stopped
     monkeypatch.undo()
-    assert not (out / "curriculum.json").exists() and not (out / "scratch-4" / "model.zip").exists()
+    assert not (out / "curriculum.json").exists() and not (out / "scratch-4" / "evaluation.json").exists()
     stage = out / "stage-4" / "model.zip"
     trained = stage.read_bytes()
     capsys.readouterr()
@@ -404,11 +405,13 @@ def test_a_killed_run_resumes_from_its_last_checkpoint_with_its_replay_buffer(tm
     out = tmp_path / "run"
     argv = ["train", "--timesteps", "1200", "--eval-freq", "400", "--hyperparams", tiny_yaml, "--out", str(out)]
     killed_at_evaluation(monkeypatch, kill_at=2)
-    with pytest.raises(KeyboardInterrupt):
-        main([*argv, "--save-replay-buffer", "--no-progress-bar"])
+    assert main([*argv, "--save-replay-buffer", "--no-progress-bar"]) == 130  # Ctrl-C: no traceback
+    stopped = capsys.readouterr().err
+    assert f"interrupted at 804 agent-steps; the model so far is {out}/model.zip" in stopped
+    assert f"its last checkpoint (792 agent-steps): sb3-hgat train --resume {out}" in stopped
     monkeypatch.undo()
     checkpoints = out / "checkpoints"
-    assert not (out / "model.zip").exists()
+    assert (out / "model.zip").exists() and not (out / "evaluation.json").exists()  # the model so far, unfinished
     # the checkpoint at 792 agent-steps came before the kill at 804; only the latest buffer is kept
     assert [p.name for p in checkpoints.glob("*.pkl")] == ["model_replay_buffer_792_steps.pkl"]
     capsys.readouterr()
@@ -439,8 +442,7 @@ def test_a_ppo_run_killed_mid_rollout_resumes_to_an_unbroken_runs_count(tmp_path
     out = tmp_path / "run"
     argv = ["train", "--algo", "ppo", "--timesteps", "1152", "--hyperparams", str(path), "--out", str(out)]
     killed_at_evaluation(monkeypatch, kill_at=2)
-    with pytest.raises(KeyboardInterrupt):
-        main([*argv, "--no-progress-bar"])
+    assert main([*argv, "--no-progress-bar"]) == 130
     monkeypatch.undo()
     assert main(["train", "--resume", str(out), "--no-progress-bar"]) == 0
     assert json.loads((out / "evaluation.json").read_text())["timesteps"] == 1152
@@ -507,3 +509,12 @@ def test_shaping_with_another_discount_than_the_learners_is_one_clear_line(tmp_p
     err = capsys.readouterr().err
     assert "reward shaping assumes gamma 0.95 but the algorithm's gamma is 0.99" in err
     assert "set env_kwargs: {shaping_gamma: 0.99} too" in err
+
+
+def test_an_out_folder_that_cannot_be_made_is_one_line_and_exit_code_2(tmp_path, tiny_yaml, capsys):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    argv = ["train", "--timesteps", "200", "--hyperparams", tiny_yaml, "--out", str(blocker / "run")]
+    assert main([*argv, "--no-progress-bar"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"error: cannot create the run folder {blocker / 'run'}: Not a directory" in err
