@@ -370,7 +370,7 @@ def return_table(
 def table_markdown(
     table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None, results: Path = RESULTS
 ) -> str:
-    from envs.scripted import ceiling
+    from sb3_hgat.envs.scripted import ceiling
 
     runs = finished_runs(budget, results)
     lines = [f"# Table {table}, reproduced ({budget} budget)", ""]

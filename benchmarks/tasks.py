@@ -4,7 +4,7 @@
     python -m benchmarks.tasks                                  # the table from the summaries
 
 Reads the summaries ``benchmarks/results/<name>.json`` that ``TABLE`` names (``--names`` others); the
-ceiling is the scripted team of :mod:`envs.scripted` on 100 held-out games (the chase heuristic
+ceiling is the scripted team of :mod:`sb3_hgat.envs.scripted` on 100 held-out games (the chase heuristic
 in pursuit), under the run's own env settings.
 """
 
@@ -118,7 +118,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--names", nargs="+", default=TABLE, help="summaries to tabulate (default: tasks.md's)")
     args = parser.parse_args(argv)
-    from envs.scripted import ceiling
+    from sb3_hgat.envs.scripted import ceiling
 
     names = args.names
     summaries = [json.loads((RESULTS / f"{name}.json").read_text()) for name in names]
@@ -130,7 +130,7 @@ def main(argv: list[str] | None = None) -> None:
         "Each seed: the whole command on this 2-core machine (one torch thread; two runs side by side",
         "where the minutes say so), then 100 evaluation episodes on held-out games (seeds 10000+,",
         "deterministic actions), the paper's 25-step episodes and success rules. Ceiling: the scripted",
-        "team that knows every position (`python -m envs.scripted`; pursuit: the chase heuristic), 100",
+        "team that knows every position (`python -m sb3_hgat.envs.scripted`; pursuit: the chase heuristic), 100",
         "games seeded 10000+. Paper: MAHGAC in Li et al.'s Tables 1-2.",
         "",
         "Two S% columns: the final model's, and that of the checkpoint `python -m benchmarks.checkpoints`",

@@ -79,8 +79,8 @@ def supersuit(n_agents: int, n_envs: int) -> tuple[Callable[[], None], int]:
 
 
 def ours(n_agents: int, n_envs: int, task: str = "navigation") -> tuple[Callable[[], None], int]:
-    """``envs.make_vec_env(task)``: graph observations, success, SB3 infos, the array physics."""
-    from envs import make_vec_env
+    """``sb3_hgat.envs.make_vec_env(task)``: graph observations, success, SB3 infos, the array physics."""
+    from sb3_hgat.envs import make_vec_env
 
     return _vec_stepper(make_vec_env(task, n_agents, n_envs=n_envs, seed=0))
 
@@ -90,7 +90,7 @@ def ours_on_mpe2_step(n_agents: int, n_envs: int, task: str = "navigation") -> t
     :mod:`sb3_hgat.physics`)."""
     from unittest import mock
 
-    from envs import make_vec_env
+    from sb3_hgat.envs import make_vec_env
 
     with mock.patch("sb3_hgat.mpe.unsupported", lambda raw: "measuring MPE2's own step"):
         return _vec_stepper(make_vec_env(task, n_agents, n_envs=n_envs, seed=0))
@@ -184,9 +184,9 @@ def matmul_gflop(model, batch_size: int) -> float:
 
 def filled_models(n_agents: int, batch_size: int, device: str) -> dict:
     """HGATSAC and SB3 SAC on their defaults, on one navigation VecEnv, replay filled with real steps."""
+    from sb3_hgat.envs import make_vec_env
     from stable_baselines3 import SAC
 
-    from envs import make_vec_env
     from sb3_hgat import HGATSAC
 
     env = make_vec_env("navigation", n_agents, n_envs=8, seed=0)

@@ -13,7 +13,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from mpe2 import simple_formation_v1, simple_line_v1
+from sb3_hgat.envs.scenarios import scenario
 from scipy.optimize import linear_sum_assignment
 
 from sb3_hgat.mpe import MPEGraphEnv
@@ -57,7 +57,7 @@ class _FormationEnv(MPEGraphEnv):
 
 class LineEnv(_FormationEnv):
     def __init__(self, n_agents: int = 5, max_cycles: int = 25, **kwargs: Any):
-        raw = simple_line_v1.raw_env(N=n_agents, max_cycles=max_cycles, continuous_actions=True)
+        raw = scenario("simple_line").raw_env(N=n_agents, max_cycles=max_cycles, continuous_actions=True)
         super().__init__(raw, n_agents, 2, "line", max_cycles, **kwargs)
 
     def slots(self) -> np.ndarray:
@@ -66,7 +66,7 @@ class LineEnv(_FormationEnv):
 
 class PolygonEnv(_FormationEnv):
     def __init__(self, n_agents: int = 4, max_cycles: int = 25, **kwargs: Any):
-        raw = simple_formation_v1.raw_env(N=n_agents, max_cycles=max_cycles, continuous_actions=True)
+        raw = scenario("simple_formation").raw_env(N=n_agents, max_cycles=max_cycles, continuous_actions=True)
         super().__init__(raw, n_agents, 1, "polygon", max_cycles, **kwargs)
 
     def slots(self) -> np.ndarray:

@@ -20,9 +20,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from mpe2 import simple_spread_v3
+from sb3_hgat.envs.control import steer_to_slots
+from sb3_hgat.envs.scenarios import scenario
 
-from envs.control import steer_to_slots
 from sb3_hgat.mpe import MPEGraphEnv, force_to_action
 
 COVER_RADIUS = 0.1
@@ -42,7 +42,7 @@ class NavigationEnv(MPEGraphEnv):
             raise ValueError(f"success_bonus must be >= 0, got {success_bonus}")
         self.success_bonus = success_bonus
         self.extra_features = {"landmarks": 1} if coverage else {}  # read by the observation builders
-        raw = simple_spread_v3.raw_env(N=n_agents, max_cycles=max_cycles, continuous_actions=True)
+        raw = scenario("simple_spread").raw_env(N=n_agents, max_cycles=max_cycles, continuous_actions=True)
         groups = {"agents": range(n_agents), "landmarks": range(n_agents, 2 * n_agents)}
         super().__init__(raw, groups=groups, max_cycles=max_cycles, render_mode=render_mode, **kwargs)
         self.metadata = {**self.metadata, "name": "navigation"}

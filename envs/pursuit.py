@@ -20,7 +20,7 @@ default (flee the nearest pursuers, stay inside the arena). The prey keep MPE2's
 pursuers 1.0) but, by default, a lower acceleration than MPE2's (``prey_accel`` 1.5 instead of 4.0;
 pursuers 3.0): faster but less agile, so cooperation can corner them. Both are adjustable.
 
-Calibration, 25 steps, 200 episodes, seeds 0-199 (``python -m envs.pursuit``): the scripted
+Calibration, 25 steps, 200 episodes, seeds 0-199 (``python -m sb3_hgat.envs.pursuit``): the scripted
 :func:`chase` heuristic (pursuers split over the prey and chase, then all chase the last one)
 succeeds in 66.5 % of episodes with 3 pursuers and the default prey (33.5 % at prey_accel 2.5,
 16.5 % at MPE2's 4.0) and in 85.0 % with 4 pursuers; uniformly random pursuers in 0 %.
@@ -31,7 +31,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from mpe2 import simple_tag_v3
+from sb3_hgat.envs.scenarios import scenario
 from scipy.optimize import linear_sum_assignment
 
 from sb3_hgat.mpe import MPEGraphEnv
@@ -44,6 +44,22 @@ DEFAULT_PREY_SPEED = 1.3
 DEFAULT_PREY_ACCEL = 1.5
 ARENA = 0.8  # prey steer back beyond this |coordinate|
 SHAPING_GAMMA = 0.95  # the discount the shaping assumes: the learners' (sb3_hgat.experiment's)
+
+
+def is_pursuer(name: str) -> bool:
+    """The agents the policy controls: the pursuers (MPE2's adversaries); the prey are the opponent's."""
+    return name.startswith("adversary")
+
+
+def check_settings(settings: dict[str, Any]) -> None:
+    """Potential-based shaping keeps the optimal policies only with the learner's own discount."""
+    env_kwargs, gamma = settings.get("env_kwargs", {}), settings.get("algorithm", {}).get("gamma")
+    shaping_gamma = env_kwargs.get("shaping_gamma", SHAPING_GAMMA)
+    if env_kwargs.get("shaping") and gamma is not None and gamma != shaping_gamma:
+        raise ValueError(
+            f"reward shaping assumes gamma {shaping_gamma} but the algorithm's gamma is {gamma}: "
+            f"set env_kwargs: {{shaping_gamma: {gamma}}} too"
+        )
 
 
 def unit(direction: np.ndarray) -> np.ndarray:
@@ -76,7 +92,7 @@ class PursuitEnv(MPEGraphEnv):
         if success_bonus < 0:
             raise ValueError(f"success_bonus must be >= 0, got {success_bonus}")
         self.shaping, self.shaping_gamma, self.success_bonus = shaping, shaping_gamma, success_bonus
-        raw = simple_tag_v3.raw_env(
+        raw = scenario("simple_tag").raw_env(
             num_good=N_PREY,
             num_adversaries=n_agents,
             num_obstacles=N_OBSTACLES,

@@ -2,10 +2,10 @@
 
 Navigation, line and polygon: agents take their Hungarian-assigned landmarks or formation slots
 and steer to them by PD control (``gain`` on the position error, ``damping`` on the velocity).
-Pursuit: :func:`envs.pursuit.chase`. Every game is stepped through :func:`envs.make_env`, so the
+Pursuit: :func:`sb3_hgat.envs.pursuit.chase`. Every game is stepped through :func:`sb3_hgat.envs.make_env`, so the
 S% and MEL they reach validate the tasks' success rules as well as giving the ceiling.
 
-    python -m envs.scripted                       # the ceiling of every task at the paper's sizes
+    python -m sb3_hgat.envs.scripted                       # the ceiling of every task at the paper's sizes
 """
 
 from __future__ import annotations
@@ -14,10 +14,10 @@ import argparse
 from typing import Any
 
 import numpy as np
+from sb3_hgat.envs.control import steer_to_slots
+from sb3_hgat.envs.pursuit import chase
+from sb3_hgat.envs.tasks import get_task, make_env
 
-from envs.control import steer_to_slots
-from envs.pursuit import chase
-from envs.tasks import get_task, make_env
 from sb3_hgat.mpe import MPEGraphEnv
 
 
@@ -39,9 +39,9 @@ def scripted_actions(game: MPEGraphEnv) -> np.ndarray:
 
 def ceiling(task: str, n_agents: int | None = None, episodes: int = 100, seed: int = 10_000, **kwargs: Any) -> dict:
     """S% and MEL (mean ± std over the successful episodes) of the scripted team, one game per
-    episode seeded ``seed + episode``; ``kwargs`` go to :func:`envs.make_env`."""
+    episode seeded ``seed + episode``; ``kwargs`` go to :func:`sb3_hgat.envs.make_env`."""
     game = make_env(task, n_agents, **kwargs)
-    controlled = get_task(task).controlled or (lambda _: True)
+    controlled = get_task(task).is_controlled()
     names = [name for name in game.possible_agents if controlled(name)]
     lengths, successes = [], []
     for episode in range(episodes):

@@ -10,6 +10,7 @@ from sb3_hgat.maddpg import MADDPG
 from sb3_hgat.mpe import MPEGraphEnv
 from sb3_hgat.normalize import GraphVecNormalize
 from sb3_hgat.policies import HGATPolicy
+from sb3_hgat.registry import make_env, make_vec_env, register
 from sb3_hgat.vec_env import ModelOpponent, MultiAgentVecEnv
 
 MlpPolicy = HGATPolicy
@@ -37,4 +38,7 @@ __all__ = [
     "ModelOpponent",
     "MultiAgentReplayBuffer",
     "MultiAgentVecEnv",
+    "make_env",
+    "make_vec_env",
+    "register",
 ]

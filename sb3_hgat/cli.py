@@ -1,7 +1,7 @@
 """The ``sb3-hgat`` command line: train, evaluate, curriculum, render, attention.
 
 It parses and prints; what a run is (settings, models, training, the curriculum) lives in
-:mod:`sb3_hgat.experiment`, which ``python -m tune`` and the benchmarks use too.
+:mod:`sb3_hgat.experiment`, which ``sb3-hgat tune`` and the benchmarks use too.
 """
 
 from __future__ import annotations
@@ -192,6 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="torch threads (one, for runs side by side; one run alone on 2 cores gained 0-10 %% from two)",
     )
     sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("tune", help="tune with Optuna (sb3-hgat tune --help; the [tune] extra)", add_help=False)
     d = DEFAULTS
 
     algos = ", ".join(ALGORITHM_DEFAULTS)
@@ -298,7 +299,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def tune_main(argv: list[str]) -> int:
+    """``sb3-hgat tune ...``: Optuna tuning (:mod:`sb3_hgat.tune`), an optional part of the package."""
+    try:
+        from sb3_hgat.tune.cli import main as tune
+    except ModuleNotFoundError as missing:  # optuna is the [tune] extra
+        print(f"sb3-hgat tune: error: {missing}; install the extra: pip install 'sb3-hgat[tune]'", file=sys.stderr)
+        return 2
+    return tune(argv)
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["tune"]:
+        return tune_main(argv[1:])
     args = build_parser().parse_args(argv)
     import torch
 

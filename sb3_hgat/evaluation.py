@@ -64,7 +64,7 @@ def evaluate(
     """
     n_agents = int(getattr(env, "n_agents", 0))
     if n_agents < 1:
-        raise ValueError("evaluate() needs a team VecEnv with n_agents (envs.make_vec_env builds one)")
+        raise ValueError("evaluate() needs a team VecEnv with n_agents (sb3_hgat.make_vec_env builds one)")
     if n_episodes < 1:
         raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
     n_games = env.num_envs // n_agents

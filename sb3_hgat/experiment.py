@@ -1,4 +1,4 @@
-"""One experiment, from settings to artefacts: what ``sb3-hgat``, ``python -m tune`` and the
+"""One experiment, from settings to artefacts: what ``sb3-hgat``, ``sb3-hgat tune`` and the
 benchmarks all run.
 
 A run's settings are one dictionary, the shape of a ``hyperparams.yaml``: the task and team, the
@@ -26,6 +26,7 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.type_aliases import TrainFrequencyUnit
 
 from sb3_hgat.provenance import provenance
+from sb3_hgat.registry import make_env, make_vec_env, task_spec
 from sb3_hgat.team import IncompatibleEnvError
 
 # The main job's defaults: navigation with 3 agents, sized to finish within 10 minutes on a
@@ -95,12 +96,12 @@ ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
 # Each task's recipe on top of DEFAULTS, the one place `sb3-hgat train --task T` takes it from: a
 # budget that fits 90 minutes on a 2-core CPU and the action that learned better on that task
 # (benchmarks/results/tasks.md and ablations.md have the measurements). The team size is the
-# paper's, from envs.tasks. Navigation took the force action as well: the same final S% as MPE2's
+# paper's, from sb3_hgat.envs.tasks. Navigation took the force action as well: the same final S% as MPE2's
 # action on 3 seeds, reached sooner, and its chosen checkpoints 90.7 % against 85.7 %; and a success
-# bonus of 10 (envs.navigation): its teams came within 0.2 of success in 99.7 % of episodes but
+# bonus of 10 (sb3_hgat.envs.navigation): its teams came within 0.2 of success in 99.7 % of episodes but
 # within the rule's 0.1 in 85.7 %; with the bonus seeds 0-2 reached 95 / 99 / 98 % (with the averaged
 # actor, HGATPolicy's default, too: 100 / 100 / 99). Pursuit
-# adds potential-based shaping (envs.pursuit): under the paper's reward alone, touching obstacles
+# adds potential-based shaping (sb3_hgat.envs.pursuit): under the paper's reward alone, touching obstacles
 # costs the chase heuristic more than touching prey earns it, and the learners stood still (2-5 %
 # through 800k agent-steps). With shaping alone they caught one prey and kept touching it (S% 32
 # and 23 at 1.2M): success ends the episode and that income, so a success bonus pays for it. Its
@@ -193,10 +194,8 @@ def task_defaults(
     """DEFAULTS with ``algo``'s section, and ``task``'s team size and recipe from TASK_DEFAULTS;
     HGATSAC's own per-task settings on top unless ``shared`` (the settings every method shares) or
     ``n_agents`` is another team size than the task's, at which they were not what learned."""
-    from envs.tasks import get_task
-
     try:
-        own_agents = get_task(task).default_agents
+        own_agents = task_spec(task).default_agents
     except ValueError as error:
         raise ConfigError(str(error)) from error
     algorithm_class(algo)  # a clear error for an unknown one
@@ -294,8 +293,6 @@ def learning_rate(spec: str) -> Any:
 
 
 def make_envs(config: dict[str, Any], n_envs: int | None = None, seed: int = 0):
-    from envs import make_vec_env
-
     try:
         return make_vec_env(
             config["task"],
@@ -319,7 +316,7 @@ def new_model(config: dict[str, Any], env: Any, tensorboard_log: str | None = No
 
     from sb3_hgat.team import TeamAlgorithm
 
-    check_shaping(config)
+    check_task_settings(config)
     cls = algorithm_class(config["algo"])
     if not issubclass(cls, TeamAlgorithm):
         env = VecMonitor(env)  # SB3's SAC and PPO: one policy for every slot, episodes logged per slot
@@ -338,17 +335,12 @@ def new_model(config: dict[str, Any], env: Any, tensorboard_log: str | None = No
     return model
 
 
-def check_shaping(config: dict[str, Any]) -> None:
-    """Potential-based shaping keeps the optimal policies only with the learner's own discount."""
-    from envs.pursuit import SHAPING_GAMMA
-
-    env_kwargs, gamma = config["env_kwargs"], config["algorithm"].get("gamma")
-    shaping_gamma = env_kwargs.get("shaping_gamma", SHAPING_GAMMA)
-    if env_kwargs.get("shaping") and gamma is not None and gamma != shaping_gamma:
-        raise ConfigError(
-            f"reward shaping assumes gamma {shaping_gamma} but the algorithm's gamma is {gamma}: "
-            f"set env_kwargs: {{shaping_gamma: {gamma}}} too"
-        )
+def check_task_settings(config: dict[str, Any]) -> None:
+    """The task's own check of the run's settings (pursuit: the shaping's discount is the learner's)."""
+    try:
+        task_spec(config["task"]).check(config)
+    except ValueError as error:  # the hook's way of saying that the settings do not fit the task
+        raise ConfigError(str(error)) from error
 
 
 def task_config(config: dict[str, Any], n_agents: int) -> dict[str, Any]:
@@ -737,11 +729,8 @@ def curriculum(
 def play_episode(model: Any, config: dict[str, Any], seed: int, on_step=None) -> tuple[Any, int]:
     """One deterministic episode in a single game; ``on_step(env)`` after each step may return
     True to stop there. Returns the game (in its last state) and the number of steps."""
-    from envs import make_env
-    from envs.tasks import get_task
-
     env = make_env(config["task"], config["n_agents"], render_mode="rgb_array", **config["env_kwargs"])
-    controlled = [a for a in env.possible_agents if (get_task(config["task"]).controlled or (lambda _: True))(a)]
+    controlled = [a for a in env.possible_agents if task_spec(config["task"]).is_controlled()(a)]
     observations, _ = env.reset(seed=seed)
     steps = 0
     while env.agents:

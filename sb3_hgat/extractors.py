@@ -23,7 +23,7 @@ def require_layout(observation_space: gym.Space) -> EntityLayout:
     if layout is None:
         raise ValueError(
             f"the observation space {observation_space} carries no EntityLayout, so graph attention "
-            "cannot read it: build the env with envs.make_vec_env(...), wrap an MPE2 env in "
+            "cannot read it: build the env with sb3_hgat.make_vec_env(...), wrap an MPE2 env in "
             "sb3_hgat.mpe.MPEGraphEnv, or give your env a sb3_hgat.GraphBox observation space"
         )
     return layout

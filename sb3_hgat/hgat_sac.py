@@ -24,8 +24,8 @@ from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from stable_baselines3.common.utils import polyak_update
 
 from sb3_hgat.buffers import MultiAgentReplayBuffer
-from sb3_hgat.policies import HGATPolicy
-from sb3_hgat.team import TeamAlgorithm, as_team_vec_env, soft_update
+from sb3_hgat.policies import HGATPolicy, soft_update
+from sb3_hgat.team import TeamAlgorithm, as_team_vec_env
 
 
 class HGATSAC(TeamAlgorithm, SAC):
@@ -36,7 +36,7 @@ class HGATSAC(TeamAlgorithm, SAC):
     samples whole teams. The arguments are SAC's; defaults follow the paper except where noted.
 
     :param policy: ``"MlpPolicy"`` (:class:`HGATPolicy`) or a policy class.
-    :param env: a team VecEnv (``envs.make_vec_env``) or a PettingZoo parallel MPE2 env.
+    :param env: a team VecEnv (``sb3_hgat.make_vec_env``) or a PettingZoo parallel MPE2 env.
     :param learning_rate: Adam learning rate (paper: 1e-3).
     :param buffer_size: replay size in agent-steps (paper: 1e6).
     :param learning_starts: agent-steps of random actions before learning starts.
@@ -109,7 +109,7 @@ class HGATSAC(TeamAlgorithm, SAC):
             raise ValueError(f"HGATSAC does not support n-step returns (n_steps={n_steps}); use n_steps=1")
         if isinstance(env, str):
             raise TypeError(
-                f"HGATSAC cannot build a team env from the id {env!r}: pass envs.make_vec_env({env!r}, ...) "
+                f"HGATSAC cannot build a team env from the id {env!r}: pass sb3_hgat.make_vec_env({env!r}, ...) "
                 "or a PettingZoo parallel env"
             )
         if env is not None:

@@ -26,7 +26,8 @@ from stable_baselines3.td3.policies import TD3Policy
 from torch import nn
 from torch.nn import functional as F
 
-from sb3_hgat.team import IncompatibleEnvError, TeamAlgorithm, soft_update
+from sb3_hgat.policies import soft_update
+from sb3_hgat.team import IncompatibleEnvError, TeamAlgorithm
 
 
 def own_first(team: torch.Tensor) -> torch.Tensor:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import io
 import pathlib
-from collections.abc import Iterable
 from typing import Any
 
 import torch
@@ -25,18 +24,6 @@ from sb3_hgat.layout import layout_of
 from sb3_hgat.mpe import MPEGraphEnv
 from sb3_hgat.normalize import check_masks_survive
 from sb3_hgat.vec_env import MultiAgentVecEnv
-
-
-def soft_update(params: Iterable[torch.Tensor], targets: Iterable[torch.Tensor], tau: float) -> None:
-    """targets <- (1 - tau) targets + tau params, as SB3's ``polyak_update``, in one fused op
-    for all tensors instead of three per tensor: about 1 ms less per HGATSAC update at the main
-    job's sizes, where the averaged actor and the target heads track 42 tensors."""
-    params, targets = list(params), list(targets)
-    if len(params) != len(targets):
-        raise ValueError(f"soft_update got {len(params)} parameters for {len(targets)} targets")
-    if params:
-        with torch.no_grad():
-            torch._foreach_lerp_(targets, params, tau)
 
 
 def as_team_vec_env(env: Any) -> VecEnv:
@@ -55,7 +42,7 @@ def as_team_vec_env(env: Any) -> VecEnv:
         env = MultiAgentVecEnv(lambda: game, n_envs=1)
     if not isinstance(env, VecEnv):
         raise TypeError(
-            f"sb3-hgat's algorithms need a team VecEnv (envs.make_vec_env(...), sb3_hgat.MultiAgentVecEnv) or a "
+            f"sb3-hgat's algorithms need a team VecEnv (sb3_hgat.make_vec_env(...), sb3_hgat.MultiAgentVecEnv) or a "
             f"PettingZoo parallel MPE2 env, got {type(env).__name__}"
         )
     check_team_env(env)
@@ -70,7 +57,7 @@ def check_team_env(env: VecEnv) -> int:
     if n_agents is None:
         raise ValueError(
             f"{type(env).__name__} has no n_agents: sb3-hgat trains teams, so the env must be a "
-            "sb3_hgat.MultiAgentVecEnv (envs.make_vec_env builds one), possibly under VecMonitor/VecNormalize"
+            "sb3_hgat.MultiAgentVecEnv (sb3_hgat.make_vec_env builds one), possibly under VecMonitor/VecNormalize"
         )
     if not isinstance(env.action_space, spaces.Box):
         raise ValueError(
@@ -80,7 +67,7 @@ def check_team_env(env: VecEnv) -> int:
     if layout_of(env.observation_space) is None:
         raise ValueError(
             f"the observation space {env.observation_space} carries no EntityLayout: sb3-hgat's algorithms need graph "
-            "observations; build the env with envs.make_vec_env(...) or wrap an MPE2 env in sb3_hgat.mpe.MPEGraphEnv"
+            "observations; build the env with sb3_hgat.make_vec_env(...) or wrap an MPE2 env in sb3_hgat.MPEGraphEnv"
         )
     check_masks_survive(env)
     return int(n_agents)

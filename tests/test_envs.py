@@ -3,14 +3,16 @@
 import gymnasium as gym
 import numpy as np
 import pytest
-from mpe2 import simple_spread_v3
+from sb3_hgat.envs import make_env
+from sb3_hgat.envs.formation import SLOT_RADIUS
+from sb3_hgat.envs.pursuit import chase
+from sb3_hgat.envs.scenarios import scenario
 
-from envs import make_env
-from envs.formation import SLOT_RADIUS
-from envs.pursuit import chase
 from sb3_hgat.graph_obs import GraphObservation
 from sb3_hgat.layout import layout_of
 from sb3_hgat.mpe import MPEGraphEnv
+
+simple_spread = scenario("simple_spread")
 
 
 def place(env, positions):
@@ -23,7 +25,7 @@ def place(env, positions):
 def test_graph_observation_matches_mpe2_simple_spread_entity_by_entity():
     n = 4
     env = make_env("navigation", n)
-    reference = simple_spread_v3.parallel_env(N=n, continuous_actions=True)
+    reference = simple_spread.parallel_env(N=n, continuous_actions=True)
     ours, _ = env.reset(seed=3)
     theirs, _ = reference.reset(seed=3)
     rng = np.random.default_rng(0)
@@ -163,7 +165,7 @@ def test_scripted_chase_beats_random_pursuers():
 
 
 def test_generic_mpe2_env_gets_default_groups():
-    env = MPEGraphEnv(simple_spread_v3.parallel_env(N=3, continuous_actions=True))
+    env = MPEGraphEnv(simple_spread.parallel_env(N=3, continuous_actions=True))
     layout = layout_of(env.observation_space("agent_0"))
     assert layout.group_names == ("agents", "landmarks")
     obs, _ = env.reset(seed=0)
@@ -177,7 +179,7 @@ def test_generic_mpe2_env_gets_default_groups():
         (lambda: make_env("navigation", 1), "n_agents=1 is out of range for task 'navigation': it takes 2 to 20"),
         (lambda: make_env("polygon", 2), "it takes 3 to 20"),
         (lambda: make_env("line", 50), "n_agents=50 is out of range"),
-        (lambda: MPEGraphEnv(simple_spread_v3.parallel_env(N=3)), "discrete actions.*continuous_actions=True"),
+        (lambda: MPEGraphEnv(simple_spread.parallel_env(N=3)), "discrete actions.*continuous_actions=True"),
         (lambda: MPEGraphEnv(object()), "is not an MPE2 env"),
         (lambda: make_env("line", 5, action="acceleration"), "action must be one of .*'force'.*got 'acceleration'"),
     ],
@@ -202,7 +204,7 @@ def test_the_force_action_moves_agents_as_the_same_force_through_mpe2s_action():
 @pytest.mark.parametrize("action", ["mpe", "force"])
 @pytest.mark.parametrize("task, n_agents", [("line", 5), ("polygon", 4), ("navigation", 3)])
 def test_the_scripted_team_that_knows_every_position_solves_the_formations(task, n_agents, action):
-    from envs.scripted import ceiling
+    from sb3_hgat.envs.scripted import ceiling
 
     result = ceiling(task, n_agents, episodes=100, action=action)
     # this validates the success rules and the ceiling code: the tasks are solvable within 25 steps
@@ -260,7 +262,7 @@ def test_pursuit_success_bonus_goes_to_every_pursuer_at_the_last_catch_only():
 
 
 def test_navigation_success_bonus_goes_to_every_agent_at_success_only():
-    from envs.scripted import scripted_actions
+    from sb3_hgat.envs.scripted import scripted_actions
 
     def scripted(game):
         return dict(zip(game.possible_agents, scripted_actions(game)))

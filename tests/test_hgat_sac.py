@@ -7,13 +7,15 @@ import pytest
 import torch
 from conftest import TINY
 from gymnasium import spaces
-from mpe2 import simple_spread_v3
 from pettingzoo import ParallelEnv
+from sb3_hgat.envs import TASKS, make_vec_env
+from sb3_hgat.envs.scenarios import scenario
 
-from envs import TASKS, make_vec_env
 from sb3_hgat import HGATSAC, MultiAgentReplayBuffer
 from sb3_hgat.layout import EntityGroup, EntityLayout, GraphBox
 from sb3_hgat.policies import TeamAttention
+
+simple_spread = scenario("simple_spread")
 
 
 def tiny_model(env, **kwargs):
@@ -203,7 +205,7 @@ def test_transfer_from_3_to_5_agents_keeps_every_weight(tmp_path):
 def test_soft_update_moves_targets_as_sb3s_polyak_update_and_refuses_unpaired_lists():
     from stable_baselines3.common.utils import polyak_update
 
-    from sb3_hgat.team import soft_update
+    from sb3_hgat.policies import soft_update
 
     params = [torch.randn(5, 3, requires_grad=True), torch.randn(7)]
     targets = [torch.randn(5, 3, requires_grad=True), torch.randn(7)]
@@ -291,7 +293,7 @@ def test_an_averaging_coefficient_outside_0_1_is_refused(bad):
 
 
 def test_a_raw_mpe2_parallel_env_is_accepted():
-    model = tiny_model(simple_spread_v3.parallel_env(N=3, continuous_actions=True), learning_starts=50)
+    model = tiny_model(simple_spread.parallel_env(N=3, continuous_actions=True), learning_starts=50)
     assert model.n_agents == 3
     model.learn(300)
 
@@ -308,11 +310,11 @@ class NotMPE(ParallelEnv):
 
 def test_envs_it_cannot_handle_get_a_clear_error():
     with pytest.raises(ValueError, match="discrete actions.*continuous_actions=True"):
-        HGATSAC("MlpPolicy", simple_spread_v3.parallel_env(N=3))
+        HGATSAC("MlpPolicy", simple_spread.parallel_env(N=3))
     with pytest.raises(TypeError, match="is not an MPE2 env"):
         HGATSAC("MlpPolicy", NotMPE())
     with pytest.raises(TypeError, match="AEC env"):
-        HGATSAC("MlpPolicy", simple_spread_v3.env(N=3, continuous_actions=True))
+        HGATSAC("MlpPolicy", simple_spread.env(N=3, continuous_actions=True))
     with pytest.raises(TypeError, match="cannot build a team env from the id"):
         HGATSAC("MlpPolicy", "Pendulum-v1")
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env

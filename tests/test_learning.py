@@ -3,8 +3,8 @@
 from functools import partial
 
 import numpy as np
+from sb3_hgat.envs import make_vec_env
 
-from envs import make_vec_env
 from sb3_hgat import HGATSAC
 from sb3_hgat.evaluation import evaluate
 

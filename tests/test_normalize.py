@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
+from sb3_hgat.envs import make_vec_env
 from stable_baselines3.common.vec_env import VecNormalize
 
-from envs import make_vec_env
 from sb3_hgat import HGATSAC, GraphVecNormalize
 from sb3_hgat.layout import layout_of
 

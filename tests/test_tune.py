@@ -10,12 +10,12 @@ import optuna
 import pytest
 import yaml
 from optuna.trial import TrialState
+from sb3_hgat.tune.cli import main
+from sb3_hgat.tune.objective import Objective
+from sb3_hgat.tune.storage import open_storage
+from sb3_hgat.tune.worker import CAP_REACHED, run_worker, under_cap
 
 from sb3_hgat.cli import main as sb3_hgat_main
-from tune.cli import main
-from tune.objective import Objective
-from tune.storage import open_storage
-from tune.worker import CAP_REACHED, run_worker, under_cap
 
 TINY_BASE = {"n_envs": 2, "eval_episodes": 4}
 FINISHED = (TrialState.COMPLETE, TrialState.PRUNED)
@@ -97,9 +97,8 @@ def test_every_baseline_is_tuned_the_same_way(tmp_path, base_yaml, algo):
 
 
 def make_study(tmp_path, pruner=None):
-    return optuna.create_study(
-        storage=open_storage(str(tmp_path / "s.db")), study_name="s", direction="maximize", pruner=pruner
-    )
+    storage = open_storage(str(tmp_path / "s.db"))
+    return optuna.create_study(storage=storage, study_name="s", direction="maximize", pruner=pruner), storage
 
 
 def base_config():
@@ -109,16 +108,16 @@ def base_config():
 
 
 def test_a_pruner_set_to_prune_prunes(tmp_path):
-    study = make_study(tmp_path, pruner=optuna.pruners.ThresholdPruner(lower=1.5))  # no score reaches 1.5
-    run_worker(study, Objective(base_config(), n_evaluations=2), n_trials=2, log=lambda _: None)
+    study, storage = make_study(tmp_path, pruner=optuna.pruners.ThresholdPruner(lower=1.5))  # no score reaches 1.5
+    run_worker(study, Objective(base_config(), n_evaluations=2), n_trials=2, log=lambda _: None, storage=storage)
     assert [t.state for t in study.trials] == [TrialState.PRUNED, TrialState.PRUNED]
     assert "pruned at" in study.trials[0].user_attrs["prune_reason"]
 
 
 def test_a_trial_is_scored_at_the_end_of_its_budget(tmp_path):
     # 2 evaluations of a 300-step budget: SB3's drifting schedule evaluates at 152 (or 160) only
-    study = make_study(tmp_path, pruner=optuna.pruners.NopPruner())
-    run_worker(study, Objective(base_config(), n_evaluations=2), n_trials=1, log=lambda _: None)
+    study, storage = make_study(tmp_path, pruner=optuna.pruners.NopPruner())
+    run_worker(study, Objective(base_config(), n_evaluations=2), n_trials=1, log=lambda _: None, storage=storage)
     (trial,) = study.trials
     steps = sorted(trial.intermediate_values)
     assert len(steps) == 2 and steps[0] < 300 <= steps[-1]
@@ -126,7 +125,7 @@ def test_a_trial_is_scored_at_the_end_of_its_budget(tmp_path):
 
 
 def test_a_nan_or_raising_objective_fails_its_trial_and_the_study_goes_on(tmp_path):
-    study = make_study(tmp_path)
+    study, storage = make_study(tmp_path)
     outcomes = iter([float("nan"), FloatingPointError("critic loss nan"), 0.5, 0.25])
 
     def objective(trial):
@@ -136,7 +135,7 @@ def test_a_nan_or_raising_objective_fails_its_trial_and_the_study_goes_on(tmp_pa
             raise outcome
         return outcome
 
-    run_worker(study, objective, n_trials=4, max_total_trials=10, log=lambda _: None)
+    run_worker(study, objective, n_trials=4, max_total_trials=10, log=lambda _: None, storage=storage)
     assert [t.state for t in study.trials] == [
         TrialState.FAIL,
         TrialState.FAIL,
@@ -149,12 +148,13 @@ def test_a_nan_or_raising_objective_fails_its_trial_and_the_study_goes_on(tmp_pa
 
 
 def test_a_trial_names_its_worker_from_its_creation(tmp_path, monkeypatch):
-    import tune.worker
-    from tune.storage import worker_name
+    import sb3_hgat.tune.worker
+    from sb3_hgat.tune.storage import worker_name
 
-    study, named_at_start = make_study(tmp_path), []
-    monkeypatch.setattr(tune.worker, "mark_worker", lambda trial: named_at_start.append(trial.user_attrs.get("worker")))
-    run_worker(study, lambda trial: trial.suggest_float("x", 0, 1), n_trials=2, log=lambda _: None)
+    (study, storage), named_at_start = make_study(tmp_path), []
+    named = lambda trial: named_at_start.append(trial.user_attrs.get("worker"))  # noqa: E731
+    monkeypatch.setattr(sb3_hgat.tune.worker, "mark_worker", named)
+    run_worker(study, lambda trial: trial.suggest_float("x", 0, 1), n_trials=2, log=lambda _: None, storage=storage)
     # a worker killed before mark_worker still leaves a trial that says whose it was
     assert named_at_start == [worker_name()] * 2
     assert [t.state for t in study.trials] == [TrialState.COMPLETE] * 2
@@ -162,7 +162,8 @@ def test_a_trial_names_its_worker_from_its_creation(tmp_path, monkeypatch):
 
 def worker(storage, name, base_yaml, n_trials, extra=()):
     args = tune_args(storage, name, base_yaml, n_trials, ["--max-total-trials", str(n_trials), *extra])
-    return subprocess.Popen([sys.executable, "-m", "tune", *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    command = [sys.executable, "-m", "sb3_hgat.tune", *args]
+    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
 
 
 def test_a_killed_worker_loses_no_finished_trial_and_the_study_resumes(tmp_path, base_yaml):

@@ -3,13 +3,15 @@
 import numpy as np
 import pytest
 import supersuit as ss
-from mpe2 import simple_spread_v3, simple_tag_v3
+from sb3_hgat.envs import TASKS, make_vec_env
+from sb3_hgat.envs.scenarios import scenario
 from stable_baselines3 import SAC
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-from envs import TASKS, make_vec_env
 from sb3_hgat.mpe import MPEGraphEnv
 from sb3_hgat.vec_env import MultiAgentVecEnv
+
+simple_spread, simple_tag = scenario("simple_spread"), scenario("simple_tag")
 
 
 def rollout(env, actions):
@@ -91,7 +93,7 @@ def test_truncation_termination_and_terminal_observation():
 
 def test_matches_supersuit_recipe_step_for_step():
     n, n_envs, steps = 3, 3, 30
-    make = lambda: simple_spread_v3.parallel_env(N=n, continuous_actions=True)  # noqa: E731
+    make = lambda: simple_spread.parallel_env(N=n, continuous_actions=True)  # noqa: E731
     supersuit = ss.concat_vec_envs_v1(
         ss.pettingzoo_env_to_vec_env_v1(make()), n_envs, num_cpus=0, base_class="stable_baselines3"
     )
@@ -179,8 +181,8 @@ def test_nan_actions_are_refused_before_they_reach_the_games():
 
 def test_bad_input_raises_with_a_clear_message():
     with pytest.raises(TypeError, match="AEC env.*parallel_env"):
-        MultiAgentVecEnv(lambda: simple_spread_v3.env(N=3, continuous_actions=True))
-    tag = lambda: MPEGraphEnv(simple_tag_v3.parallel_env(num_good=1, num_adversaries=2, continuous_actions=True))  # noqa: E731
+        MultiAgentVecEnv(lambda: simple_spread.env(N=3, continuous_actions=True))
+    tag = lambda: MPEGraphEnv(simple_tag.parallel_env(num_good=1, num_adversaries=2, continuous_actions=True))  # noqa: E731
     with pytest.raises(ValueError, match="must share one observation and one action space"):
         MultiAgentVecEnv(tag)
     with pytest.raises(ValueError, match="not controlled and the env has no default_opponent"):

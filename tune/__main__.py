@@ -1,5 +1,5 @@
 import sys
 
-from tune.cli import main
+from sb3_hgat.tune.cli import main
 
 sys.exit(main())

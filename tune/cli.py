@@ -1,9 +1,10 @@
-"""``python -m tune``: tune what ``sb3-hgat train`` trains; ``python -m tune report``: summarise a study.
+"""``sb3-hgat tune`` (``python -m sb3_hgat.tune``): tune what ``sb3-hgat train`` trains;
+``sb3-hgat tune report``: summarise a study.
 
-python -m tune --task navigation --n-agents 3 --n-trials 30 --timesteps 60000
-python -m tune ... --storage runs/nav3.log --study-name nav3                   # processes on one host
-python -m tune ... --storage postgresql://user@db/optuna --study-name nav3     # many machines
-python -m tune report --storage ... --study-name nav3 --out runs/nav3-report   # table, PNGs, best.yaml
+sb3-hgat tune --task navigation --n-agents 3 --n-trials 30 --timesteps 60000
+sb3-hgat tune ... --storage runs/nav3.log --study-name nav3                   # processes on one host
+sb3-hgat tune ... --storage postgresql://user@db/optuna --study-name nav3     # many machines
+sb3-hgat tune report --storage ... --study-name nav3 --out runs/nav3-report   # table, PNGs, best.yaml
 """
 
 from __future__ import annotations
@@ -15,16 +16,17 @@ from pathlib import Path
 from typing import Any
 
 import optuna
+from optuna.storages import BaseStorage
+from sb3_hgat.tune.objective import Objective
+from sb3_hgat.tune.search_space import SPACES
+from sb3_hgat.tune.storage import StorageError, open_storage
+from sb3_hgat.tune.worker import pruners, run_worker, samplers
 
 from sb3_hgat.experiment import ConfigError, load_hyperparams
-from tune.objective import Objective
-from tune.search_space import SPACES
-from tune.storage import StorageError, open_storage
-from tune.worker import pruners, run_worker, samplers
 
 
 def base_config(args: argparse.Namespace) -> dict[str, Any]:
-    from envs.tasks import get_task
+    from sb3_hgat.envs.tasks import get_task
 
     get_task(args.task)  # a clear error for an unknown task, before any study is touched
     config = load_hyperparams(args.hyperparams, args.task, args.algo, args.n_agents)
@@ -34,8 +36,8 @@ def base_config(args: argparse.Namespace) -> dict[str, Any]:
     return config
 
 
-def open_study(storage: str | None, name: str, create: bool, **kwargs: Any) -> optuna.Study:
-    backend = open_storage(storage)
+def open_study(storage: str | BaseStorage | None, name: str, create: bool, **kwargs: Any) -> optuna.Study:
+    backend = storage if isinstance(storage, BaseStorage) else open_storage(storage)
     if create:
         return optuna.create_study(
             storage=backend, study_name=name, direction="maximize", load_if_exists=True, **kwargs
@@ -50,8 +52,9 @@ def open_study(storage: str | None, name: str, create: bool, **kwargs: Any) -> o
 def cmd_tune(args: argparse.Namespace) -> None:
     config = base_config(args)
     name = args.study_name or f"{config['task']}{config['n_agents']}-{args.algo}"
+    storage = open_storage(args.storage)
     study = open_study(
-        args.storage,
+        storage,
         name,
         create=True,
         sampler=samplers(args.sampler_seed)[args.sampler],
@@ -60,7 +63,7 @@ def cmd_tune(args: argparse.Namespace) -> None:
     study.set_user_attr("base_config", config)
     study.set_user_attr("algo", args.algo)
     objective = Objective(config, args.algo, args.n_evaluations)
-    ran = run_worker(study, objective, args.n_trials, args.max_total_trials)
+    ran = run_worker(study, objective, args.n_trials, args.max_total_trials, storage=storage)
     finished = [t for t in study.trials if t.state.is_finished() and t.state.name != "FAIL"]
     print(f"study {name}: this worker ran {ran} trials; {len(finished)} finished in the study")
     if any(t.value is not None for t in finished):
@@ -68,7 +71,7 @@ def cmd_tune(args: argparse.Namespace) -> None:
 
 
 def cmd_report(args: argparse.Namespace) -> None:
-    from tune.report import write_report
+    from sb3_hgat.tune.report import write_report
 
     study = open_study(args.storage, args.study_name, create=False)
     for line in write_report(study, Path(args.out), args.top):
@@ -78,7 +81,7 @@ def cmd_report(args: argparse.Namespace) -> None:
 def build_parser(report: bool) -> argparse.ArgumentParser:
     fmt = argparse.ArgumentDefaultsHelpFormatter
     if report:
-        parser = argparse.ArgumentParser(prog="python -m tune report", formatter_class=fmt)
+        parser = argparse.ArgumentParser(prog="sb3-hgat tune report", formatter_class=fmt)
         parser.add_argument("--storage", help="as for tuning (default runs/optuna.db)")
         parser.add_argument("--study-name", required=True)
         parser.add_argument("--out", required=True, help="folder for report.md, PNGs and best.yaml")
@@ -86,7 +89,7 @@ def build_parser(report: bool) -> argparse.ArgumentParser:
         parser.set_defaults(func=cmd_report)
         return parser
     parser = argparse.ArgumentParser(
-        prog="python -m tune", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+        prog="sb3-hgat tune", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--task", default="navigation", help="navigation, line, polygon or pursuit")
     parser.add_argument("--n-agents", type=int, help="team size (default: the task's)")

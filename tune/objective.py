@@ -8,10 +8,10 @@ from typing import Any
 
 import numpy as np
 import optuna
+from sb3_hgat.tune.search_space import SPACES
 
 from sb3_hgat.evaluation import Evaluation, TeamEvalCallback
 from sb3_hgat.experiment import EVAL_SEED, deep_update, make_envs, make_eval_envs, new_model
-from tune.search_space import SPACES
 
 
 def score(result: Evaluation) -> float:
@@ -55,7 +55,7 @@ class Objective:
     """Train one trial's settings on ``base_config``'s task for ``timesteps`` agent-steps.
 
     :param algo: any of ``sb3-hgat train --algo``'s (HGATSAC, the baselines, SB3's SAC and PPO);
-        each gets the same budget and its own search space (tune.search_space.SPACES).
+        each gets the same budget and its own search space (sb3_hgat.tune.search_space.SPACES).
     """
 
     def __init__(self, base_config: dict[str, Any], algo: str = "hgatsac", n_evaluations: int = 4) -> None:

@@ -8,8 +8,7 @@ from pathlib import Path
 import optuna
 import yaml
 from optuna.trial import TrialState
-
-from tune.objective import Objective
+from sb3_hgat.tune.objective import Objective
 
 
 def best_config(study: optuna.Study) -> dict:

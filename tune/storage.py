@@ -13,7 +13,6 @@ from pathlib import Path
 
 import optuna
 from optuna.storages import BaseStorage, JournalStorage, RDBStorage
-from optuna.storages._heartbeat import BaseHeartbeat
 from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
 
@@ -64,11 +63,16 @@ def mark_worker(trial: optuna.Trial) -> None:
     trial.set_user_attr("worker", worker_name())
 
 
-def fail_dead_workers_trials(study: optuna.Study) -> list[int]:
+def trial_id(storage: BaseStorage, study: optuna.Study, number: int) -> int:
+    """The storage's id of the study's trial ``number`` (through the storage's public interface)."""
+    return storage.get_trial_id_from_study_id_trial_number(storage.get_study_id_from_name(study.study_name), number)
+
+
+def fail_dead_workers_trials(study: optuna.Study, storage: BaseStorage) -> list[int]:
     """Fail the RUNNING trials whose worker is gone: by heartbeat on RDB storages, by process id
     for trials started on this host (journal files have no heartbeat). Returns their numbers.
-    Optuna has no public call that fails another process's trial with a reason: this one and
-    :func:`heartbeat` use its storage directly (hence the version bound in setup.cfg)."""
+    Optuna's Study has no call that fails another process's trial with a reason, so this goes
+    through ``storage``, the study's storage (``BaseStorage``'s public methods)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
         optuna.storages.fail_stale_trials(study)  # a no-op on storages without heartbeats
@@ -78,8 +82,9 @@ def fail_dead_workers_trials(study: optuna.Study) -> list[int]:
         worker = trial.user_attrs.get("worker", "")
         name, _, pid = worker.rpartition(":")
         if name == host and pid.isdigit() and not _alive(int(pid)):
-            study._storage.set_trial_user_attr(trial._trial_id, "fail_reason", f"worker {worker} died mid-trial")
-            study._storage.set_trial_state_values(trial._trial_id, TrialState.FAIL)
+            number = trial_id(storage, study, trial.number)
+            storage.set_trial_user_attr(number, "fail_reason", f"worker {worker} died mid-trial")
+            storage.set_trial_state_values(number, TrialState.FAIL)
             failed.append(trial.number)
     return failed
 
@@ -95,18 +100,19 @@ def _alive(pid: int) -> bool:
 
 
 @contextmanager
-def heartbeat(study: optuna.Study, trial: optuna.Trial) -> Iterator[None]:
-    """Beat for ``trial`` while the block runs (Optuna only beats inside ``Study.optimize``)."""
-    storage = study._storage
-    interval = storage.get_heartbeat_interval() if isinstance(storage, BaseHeartbeat) else None
+def heartbeat(study: optuna.Study, storage: BaseStorage, trial: optuna.Trial) -> Iterator[None]:
+    """Beat for ``trial`` while the block runs (Optuna only beats inside ``Study.optimize``), on
+    storages that take heartbeats (RDB)."""
+    interval = storage.get_heartbeat_interval() if hasattr(storage, "get_heartbeat_interval") else None
     if not interval:
         yield
         return
     stop = threading.Event()
+    beating = trial_id(storage, study, trial.number)
 
     def beat() -> None:
         while not stop.is_set():
-            storage.record_heartbeat(trial._trial_id)
+            storage.record_heartbeat(beating)
             stop.wait(interval)
 
     thread = threading.Thread(target=beat, daemon=True)

@@ -15,9 +15,9 @@ import warnings
 from collections.abc import Callable
 
 import optuna
+from optuna.storages import BaseStorage
 from optuna.trial import TrialState
-
-from tune.storage import fail_dead_workers_trials, heartbeat, mark_worker, worker_name
+from sb3_hgat.tune.storage import fail_dead_workers_trials, heartbeat, mark_worker, worker_name
 
 FINISHED = (TrialState.COMPLETE, TrialState.PRUNED)
 CAP_REACHED = "cap reached"
@@ -58,11 +58,14 @@ def run_worker(
     n_trials: int,
     max_total_trials: int | None = None,
     log: Callable[[str], None] = print,
+    *,
+    storage: BaseStorage,
 ) -> int:
     """Run up to ``n_trials`` trials here (failed ones count), stopping when the study holds
-    ``max_total_trials`` finished ones (default: ``n_trials``). Returns the trials it ran."""
+    ``max_total_trials`` finished ones (default: ``n_trials``). Returns the trials it ran.
+    ``storage`` is the study's (what beats for the trials and fails a dead worker's)."""
     cap = n_trials if max_total_trials is None else max_total_trials
-    for number in fail_dead_workers_trials(study):
+    for number in fail_dead_workers_trials(study, storage):
         log(f"trial {number}: its worker died; marked failed")
     done = 0
     while done < n_trials and n_finished(study) < cap:
@@ -78,7 +81,7 @@ def run_worker(
             break
         mark_worker(trial)  # another worker's ask() may have popped the trial enqueued above: name the one that runs it
         try:
-            with heartbeat(study, trial):
+            with heartbeat(study, storage, trial):
                 value = objective(trial)
         except optuna.TrialPruned as pruned:
             trial.set_user_attr("prune_reason", str(pruned))

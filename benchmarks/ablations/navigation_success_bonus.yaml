@@ -1,4 +1,4 @@
-# A success bonus of 10 to every agent at the step every landmark is covered (envs.navigation):
+# A success bonus of 10 to every agent at the step every landmark is covered (sb3_hgat.envs.navigation):
 # does it make the rule's last 0.1 reliable? Measured without the averaged actor (off here); the
 # navigation recipe otherwise
 algorithm:
