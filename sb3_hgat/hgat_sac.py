@@ -150,7 +150,7 @@ class HGATSAC(TeamAlgorithm, SAC):
         # how the modules that read whole teams (the communicating actor, DGN) split rows into teams
         for module in self.policy.modules():
             if "n_agents" in vars(module):
-                module.n_agents = self.n_agents
+                setattr(module, "n_agents", self.n_agents)  # noqa: B010 (a plain attribute, not a submodule)
 
     def train(self, gradient_steps: int, batch_size: int = 1024) -> None:
         self.policy.set_training_mode(True)

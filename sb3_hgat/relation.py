@@ -41,8 +41,9 @@ class RelationKernel(nn.Module):
     def forward(self, h: torch.Tensor, adjacency: torch.Tensor) -> torch.Tensor:
         """h (B, N, E), adjacency (B, N_i, N_j) with every i its own neighbour -> h' (B, N, E)."""
         batch, n, dim = h.shape
-        heads = self.query_key_value(h).view(batch, n, 3, self.n_heads, -1).permute(2, 0, 3, 1, 4)  # (3, B, H, N, d)
-        gathered = nn.functional.scaled_dot_product_attention(*heads, attn_mask=adjacency.unsqueeze(1))
+        query, key, value = self.query_key_value(h).view(batch, n, 3, self.n_heads, -1).permute(2, 0, 3, 1, 4)
+        # each (B, H, N, d); the mask (B, 1, N_i, N_j) says whom each agent attends over
+        gathered = nn.functional.scaled_dot_product_attention(query, key, value, attn_mask=adjacency.unsqueeze(1))
         return torch.relu(self.out(gathered.transpose(1, 2).reshape(batch, n, dim)))
 
 

@@ -56,6 +56,8 @@ class MultiAgentVecEnv(VecEnv):
         a model with ``predict``; defaults to the game's ``default_opponent`` attribute.
     """
 
+    task: str | None = None  # the registered task's name, where sb3_hgat.make_vec_env built it
+
     def __init__(
         self,
         env_fn: Callable[[], ParallelEnv],

@@ -33,8 +33,7 @@ def test_a_killed_seed_resumes_with_its_buffer_and_keeps_its_wall_clock(tmp_path
     with monkeypatch.context() as kill:  # the first attempt, as main_job starts it, killed at 804
         killed_at_evaluation(kill, kill_at=2)
         argv = ["train", "--hyperparams", str(tmp_path / "tiny.yaml"), "--out", str(out), "--save-replay-buffer"]
-        with pytest.raises(KeyboardInterrupt):
-            main([*argv, "--no-progress-bar"])
+        assert main([*argv, "--no-progress-bar"]) == 130  # Ctrl-C
     (out / "attempts.jsonl").write_text(json.dumps({"start": began}) + "\n")
     run_seed(None, 0, out, str(tmp_path / "tiny.yaml"), keep_buffer=True)  # goes on in a subprocess
     evaluation = json.loads((out / "evaluation.json").read_text())
