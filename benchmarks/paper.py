@@ -386,7 +386,9 @@ def table_markdown(
             ("curriculum, stage N = 10", [d["stages"][-1] for d in done], PAPER_TABLE3["stage-10"]),
             ("from scratch N = 10, same budget", scratch, PAPER_TABLE3["scratch"]),
         ):
-            per_seed = " / ".join(f"{100 * r['success_rate']:.0f}" for r in rows) or "not run"
+            per_seed = (" / ".join(f"{100 * r['success_rate']:.0f}" for r in rows) or "not run") + legacy(
+                curricula if label.startswith("curriculum") else scratch
+            )
             s = mean_std([100 * r["success_rate"] for r in rows])
             near = mean_std([r.get("within", {}).get("0.1", np.nan) for r in rows], 100)  # n/a: not measured then
             mel = mel_over_runs(rows)
