@@ -17,7 +17,7 @@ mean ± std over seeds, the paper's figure beside each, the ceiling as a row) an
 ``paper_table<T>.png`` (S% and return against agent-steps, a panel per task).
 
 Every method of a cell gets the same settings: the task's recipe and the shared SAC settings, not
-HGATSAC's own per-task ones (``HGATSAC_TASK_DEFAULTS``: ``sb3-hgat train`` on navigation, line
+HGATSAC's own per-task ones (``sb3_hgat/hyperparams/hgatsac.yml``: ``sb3-hgat train`` on navigation, line
 and polygon updates every second step, the tables' cells every step).
 
 Budgets: ``smoke`` checks the plumbing in minutes (its numbers mean nothing); ``laptop`` is each

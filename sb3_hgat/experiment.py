@@ -3,9 +3,8 @@ benchmarks all run.
 
 A run's settings are one dictionary, the shape of a ``hyperparams.yaml``: the task and team, the
 budget, evaluation, the algorithm (``algo``) and its section of keyword arguments. They resolve
-as DEFAULTS, then the algorithm's section (ALGORITHM_DEFAULTS), then the task's recipe
-(TASK_DEFAULTS), then a YAML file, then the command line. Every run writes what it used, so that
-``--hyperparams FILE`` reproduces it.
+from the recipe files (:mod:`sb3_hgat.recipes`), then a YAML file, then the command line. Every
+run writes what it used, so that ``--hyperparams FILE`` reproduces it.
 """
 
 from __future__ import annotations
@@ -25,124 +24,22 @@ from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.type_aliases import TrainFrequencyUnit
 
+from sb3_hgat import recipes
 from sb3_hgat.provenance import provenance
+from sb3_hgat.recipes import (  # noqa: F401 (the settings' names, for the command line and tuning)
+    ALGORITHM_DEFAULTS,
+    DEFAULTS,
+    TASK_DEFAULTS,
+    ConfigError,
+    check_keys,
+    deep_update,
+    read_settings,
+)
 from sb3_hgat.registry import make_env, make_vec_env, task_spec
 from sb3_hgat.team import IncompatibleEnvError
 
-# The main job's defaults: navigation with 3 agents, sized to finish within 10 minutes on a
-# 2-core CPU (with navigation's recipe and HGATSAC's own setting for it, below, on top). They depart
-# from the paper's (128-dim, batch 1024) for speed on CPU: 64-dim HGAT and heads, batches of 256
-# agent rows; the structure (3 hops, central attention critic) is the paper's.
-SAC_SETTINGS: dict[str, Any] = {
-    "learning_rate": 1e-3,
-    "buffer_size": 1_000_000,
-    "learning_starts": 1_000,
-    "batch_size": 256,
-    "tau": 0.005,
-    "gamma": 0.95,
-    "train_freq": 1,
-    "gradient_steps": 1,
-}
-DEFAULTS: dict[str, Any] = {
-    "task": "navigation",
-    "n_agents": 3,
-    "n_envs": 8,
-    "timesteps": 450_000,
-    "seed": 0,
-    "eval_episodes": 100,
-    "eval_freq": 50_000,
-    "env_kwargs": {},
-    "save_replay_buffer": False,  # checkpoints keep the replay buffer too, so a resumed run has it
-    "algo": "hgatsac",
-    "algorithm": {
-        **SAC_SETTINGS,
-        "ent_coef": "auto",
-        "policy_kwargs": {
-            "net_arch": [64, 64],
-            "critic": "central",
-            "extractor": "hgat",
-            "features_extractor_kwargs": {"embed_dim": 64, "n_heads": 2, "hops": 3},
-        },
-    },
-}
-# Each method's ``algorithm`` section: the same SAC settings and network sizes for every SAC-based
-# method (the paper's "identical training settings"), each with its own architecture's knobs.
-FLAT_POLICY = {"net_arch": [64, 64], "features_extractor_kwargs": {"embed_dim": 64}}
-ALGORITHM_DEFAULTS: dict[str, dict[str, Any]] = {
-    "hgatsac": DEFAULTS["algorithm"],
-    "maac": {**SAC_SETTINGS, "ent_coef": "auto", "policy_kwargs": FLAT_POLICY},
-    "g2anet": {**SAC_SETTINGS, "ent_coef": "auto", "policy_kwargs": FLAT_POLICY},
-    "dgn": {
-        **SAC_SETTINGS,
-        "ent_coef": "auto",
-        "policy_kwargs": {
-            "net_arch": [64, 64],
-            "features_extractor_kwargs": {"embed_dim": 64, "n_heads": 2, "hops": 2, "neighbours": 3},
-        },
-    },
-    "maddpg": {**SAC_SETTINGS, "exploration_noise": 0.1, "policy_kwargs": {"net_arch": [64, 64]}},
-    "sac": {**SAC_SETTINGS, "ent_coef": "auto", "policy_kwargs": {"net_arch": [64, 64]}},
-    "ppo": {
-        "learning_rate": 3e-4,
-        "n_steps": 128,
-        "batch_size": 256,
-        "n_epochs": 10,
-        "gamma": 0.95,
-        "gae_lambda": 0.95,
-        "ent_coef": 0.0,
-        "policy_kwargs": {"net_arch": [64, 64]},
-    },
-}
-# Each task's recipe on top of DEFAULTS, the one place `sb3-hgat train --task T` takes it from: a
-# budget that fits 90 minutes on a 2-core CPU and the action that learned better on that task
-# (benchmarks/results/tasks.md and ablations.md have the measurements). The team size is the
-# paper's, from sb3_hgat.envs.tasks. Navigation took the force action as well: the same final S% as MPE2's
-# action on 3 seeds, reached sooner, and its chosen checkpoints 90.7 % against 85.7 %; and a success
-# bonus of 10 (sb3_hgat.envs.navigation): its teams came within 0.2 of success in 99.7 % of episodes but
-# within the rule's 0.1 in 85.7 %; with the bonus seeds 0-2 reached 95 / 99 / 98 % (with the averaged
-# actor, HGATPolicy's default, too: 100 / 100 / 99). Pursuit
-# adds potential-based shaping (sb3_hgat.envs.pursuit): under the paper's reward alone, touching obstacles
-# costs the chase heuristic more than touching prey earns it, and the learners stood still (2-5 %
-# through 800k agent-steps). With shaping alone they caught one prey and kept touching it (S% 32
-# and 23 at 1.2M): success ends the episode and that income, so a success bonus pays for it. Its
-# 2M agent-steps (4 pursuers, about 50 minutes a run side by side): at 1.2M the mean was 88.3, under
-# the chase heuristic's 91 on the evaluation games, and a seed was still climbing; at 2M 92.0.
-TASK_DEFAULTS: dict[str, dict[str, Any]] = {
-    "navigation": {"env_kwargs": {"action": "force", "success_bonus": 10.0}},
-    "line": {"timesteps": 2_000_000, "env_kwargs": {"action": "force"}},
-    "polygon": {"timesteps": 1_200_000, "env_kwargs": {"action": "force"}},
-    "pursuit": {"timesteps": 2_000_000, "env_kwargs": {"shaping": 10.0, "success_bonus": 100.0}},
-}
-# HGATSAC's own departures from the settings every method shares, per task: `sb3-hgat train`'s
-# defaults, not the comparison's (benchmarks.paper's tables give every method the shared settings,
-# the paper's "identical training settings"). Navigation, line and polygon update every second
-# VecEnv step, the best S% per minute (benchmarks/results/replay_ratio.md): navigation on 3 seeds
-# the same final S% (99.3 ± 0.5 against 99.7 ± 0.5) in under half the minutes (5.0 against 11.4 a
-# run alone on one CPU); polygon 100 % on five seeds in 11.7 ± 1.3 min a run beside another, where
-# every step took 18-23 for 100 / 100 / 100 (neither ahead per minute up to 90-95 %, every step
-# the shorter MEL, 9.2 against 10.2). Line takes twice the agent-steps with them, 4M, the update
-# count of every step on the shared 2M: on 2M half the updates ended at 84.6 ± 25.3 % over seeds
-# 0-8 (17 and 72 on two), every step at 98.7 ± 2.9 (18.6-26.4 min a run beside another on the AMD
-# EPYC with AVX-512); on 4M 100 % on each of seeds 0-9, MEL 10.58 against 10.83, in 21.5-26.8 min,
-# and at 3.4M agent-steps, about every step's minutes, already 98-100. Pursuit keeps every step:
-# half the updates were behind per minute on one CPU (at 20 min 69-85 % against 89 %), level on
-# another, and ended lower (89.4 ± 3.4 over five runs against 94.3 ± 2.1 over three).
-# They hold at the task's own team size, where they were measured; other sizes take the shared
-# settings (``task_defaults``' ``n_agents``), as the larger teams' recipes and the tables were
-# measured: navigation 7 with half the updates learned far less per agent-step (3.3 against 28.3 %
-# at 1.5M, level per minute; update_size.md), and line 10 from a half-updates line-5 policy fell
-# from 47 % to 0 % (curriculum_line10.md).
-HGATSAC_TASK_DEFAULTS: dict[str, dict[str, Any]] = {
-    "navigation": {"algorithm": {"train_freq": 2}},
-    "line": {"timesteps": 4_000_000, "algorithm": {"train_freq": 2}},
-    "polygon": {"algorithm": {"train_freq": 2}},
-}
 EVAL_SEED = 10_000  # evaluation games are seeded apart from training games
 VALIDATION_SEED = 20_000  # games for choosing among checkpoints, apart from both
-
-
-class ConfigError(ValueError):
-    """Settings that cannot make a run (an unknown task or algorithm, a bad file): one clear line."""
 
 
 class TrainingInterrupted(KeyboardInterrupt):
@@ -181,29 +78,17 @@ def extractor_classes() -> dict[str, type]:
     return {"hgat": HGATExtractor, "gat": GraphAttentionExtractor, "flat": FlatExtractor}
 
 
-def deep_update(base: dict, update: dict) -> dict:
-    out = copy.deepcopy(base)
-    for key, value in update.items():
-        out[key] = deep_update(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
-    return out
-
-
 def task_defaults(
     task: str, algo: str = "hgatsac", shared: bool = False, n_agents: int | None = None
 ) -> dict[str, Any]:
-    """DEFAULTS with ``algo``'s section, and ``task``'s team size and recipe from TASK_DEFAULTS;
-    HGATSAC's own per-task settings on top unless ``shared`` (the settings every method shares) or
-    ``n_agents`` is another team size than the task's, at which they were not what learned."""
+    """The recipe files' settings of ``algo`` on ``task`` (:func:`sb3_hgat.recipes.task_defaults`),
+    with the task's own team size from the registry."""
     try:
         own_agents = task_spec(task).default_agents
     except ValueError as error:
         raise ConfigError(str(error)) from error
     algorithm_class(algo)  # a clear error for an unknown one
-    base = {**DEFAULTS, "algo": algo, "algorithm": ALGORITHM_DEFAULTS[algo]}
-    config = deep_update(base, {"task": task, "n_agents": own_agents, **TASK_DEFAULTS[task]})
-    if algo == "hgatsac" and not shared and n_agents in (None, own_agents):
-        config = deep_update(config, HGATSAC_TASK_DEFAULTS.get(task, {}))
-    return config
+    return recipes.task_defaults(task, algo, shared, n_agents, own_agents)
 
 
 def scale_to_team(agent_rows: int, from_agents: int, to_agents: int) -> int:
@@ -247,12 +132,8 @@ def load_hyperparams(
         file = Path(path)
         if not file.is_file():
             raise ConfigError(f"hyper-parameter file {path} does not exist")
-        data = yaml.safe_load(file.read_text()) or {}
-        if not isinstance(data, dict):
-            raise ConfigError(f"{path} must hold a mapping of settings, got {type(data).__name__}")
-        unknown = set(data) - set(DEFAULTS)
-        if unknown:
-            raise ConfigError(f"{path} has unknown settings {sorted(unknown)}; known: {', '.join(DEFAULTS)}")
+        data = read_settings(file)
+        check_keys(data, path)
     task = task or data.get("task") or DEFAULTS["task"]
     algo = algo or data.get("algo") or DEFAULTS["algo"]
     config = deep_update(task_defaults(task, algo, shared, n_agents or data.get("n_agents")), data)

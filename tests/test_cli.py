@@ -263,11 +263,12 @@ def test_user_errors_are_one_clear_line(trained, tmp_path, capsys):
 
 
 def test_each_task_brings_its_own_recipe_and_the_yaml_and_command_line_override_it(tmp_path):
-    from sb3_hgat.experiment import HGATSAC_TASK_DEFAULTS, TASK_DEFAULTS, task_defaults
+    from sb3_hgat.experiment import TASK_DEFAULTS, task_defaults
+    from sb3_hgat.recipes import OWN_RECIPES
 
     line = load_hyperparams(None, "line")
     assert line["n_agents"] == 5 and line["env_kwargs"] == {"action": "force"}
-    assert line["timesteps"] == HGATSAC_TASK_DEFAULTS["line"]["timesteps"] == 4_000_000  # HGATSAC's own, at 5
+    assert line["timesteps"] == OWN_RECIPES["hgatsac"]["line"]["timesteps"] == 4_000_000  # HGATSAC's own, at 5
     assert load_hyperparams(None, "line", shared=True)["timesteps"] == TASK_DEFAULTS["line"]["timesteps"]
     assert load_hyperparams(None, "line", algo="maac")["timesteps"] == TASK_DEFAULTS["line"]["timesteps"]
     assert load_hyperparams(None)["task"] == DEFAULTS["task"] == "navigation"

@@ -152,16 +152,18 @@ def test_laptop_and_paper_budgets_give_every_team_size_the_same_episodes():
 
 def test_the_tables_give_every_method_the_shared_settings_not_hgatsacs_own_defaults():
     from benchmarks.paper import METHODS, TABLE_CELLS, cell_config, curriculum_stage_config
-    from sb3_hgat.experiment import SAC_SETTINGS, load_hyperparams
+    from sb3_hgat.experiment import ALGORITHM_DEFAULTS, load_hyperparams
+
+    shared_train_freq = ALGORITHM_DEFAULTS["sac"]["train_freq"]
 
     assert load_hyperparams(None)["algorithm"]["train_freq"] == 2  # the main job's: half the updates
     assert load_hyperparams(None, "polygon")["algorithm"]["train_freq"] == 2
-    assert load_hyperparams(None, "pursuit")["algorithm"]["train_freq"] == SAC_SETTINGS["train_freq"]
+    assert load_hyperparams(None, "pursuit")["algorithm"]["train_freq"] == shared_train_freq
     for budget in ("laptop", "paper"):
         for algo in set(METHODS) - {"ppo"}:
             for task, n_agents in TABLE_CELLS[1] + TABLE_CELLS[2]:  # every cell of Tables 1-2
                 algorithm = cell_config(algo, task, n_agents, 0, budget)["algorithm"]
-                assert algorithm["train_freq"] == SAC_SETTINGS["train_freq"] == 1, (algo, task, budget)
+                assert algorithm["train_freq"] == shared_train_freq == 1, (algo, task, budget)
         # Table 3: line 10 from scratch and the curriculum's first stage at 5 agents
         assert cell_config("hgatsac", "line", 10, 0, budget)["algorithm"]["train_freq"] == 1
         assert curriculum_stage_config(0, budget)["algorithm"]["train_freq"] == 1

@@ -1,0 +1,14 @@
+# MAAC: the SAC settings every SAC-based method shares, with a 64-dim MLP encoder.
+default:
+  learning_rate: 1.0e-3
+  buffer_size: 1000000
+  learning_starts: 1000
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.95
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto
+  policy_kwargs:
+    net_arch: [64, 64]
+    features_extractor_kwargs: {embed_dim: 64}
