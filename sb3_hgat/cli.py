@@ -189,7 +189,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--threads",
         type=int,
         default=1,
-        help="torch threads (one, for runs side by side; one run alone on 2 cores gained 0-10 %% from two)",
+        help="torch threads (default one, for runs side by side; benchmarks/results/train_throughput.md)",
     )
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("tune", help="tune with Optuna (sb3-hgat tune --help; the [tune] extra)", add_help=False)

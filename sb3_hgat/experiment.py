@@ -99,11 +99,9 @@ def scale_to_team(agent_rows: int, from_agents: int, to_agents: int) -> int:
 
 
 def budget_warning(config: dict[str, Any]) -> str | None:
-    """Why ``config``'s budget may be too small, or None: it is the budget the task's recipe gives a
-    larger team (the one measured at the task's team size; navigation: 0 % at 7 agents after
-    450 000), not raised. The way out it names first is the curriculum from the recipe's team
-    (navigation 3 -> 7: 88 % at 7 on 525 000 agent-steps a stage, against 47 % from scratch on
-    their sum, benchmarks/results/curriculum_navigation3-7.md; line 5 -> 10: Table 3)."""
+    """Why ``config``'s budget may be too small, or None: it is the budget the task's recipe gives its
+    own team size, for a larger team. The way out it names first is a curriculum from the recipe's
+    team (what that gives: benchmarks/results/curriculum_*.md)."""
     recipe = task_defaults(config["task"], config["algo"], n_agents=config["n_agents"])
     if config["n_agents"] <= recipe["n_agents"] or config["timesteps"] != recipe["timesteps"]:
         return None
@@ -111,8 +109,7 @@ def budget_warning(config: dict[str, Any]) -> str | None:
         f"{config['timesteps']} agent-steps is {config['task']}'s recipe for {recipe['n_agents']} agents; "
         f"{config['n_agents']} agents need more: a curriculum from {recipe['n_agents']} "
         f"(sb3-hgat curriculum --task {config['task']} --stages {recipe['n_agents']},{config['n_agents']}; "
-        "navigation 3 -> 7 reached 88 % at 7, from scratch on as many agent-steps 47 %; line 5 -> 10: 99 against 9 %), "
-        "or --timesteps (navigation with 7: 3M, benchmarks/recipes/navigation7_3m.yaml)"
+        "see benchmarks/results/curriculum_*.md in the source repository), or a larger --timesteps"
     )
 
 
@@ -518,9 +515,7 @@ def curriculum_stages(
       half updates at the task's own team size: on line 5 -> 10 a first stage trained with half
       the updates carried over worse;
     - each stage's batch holds as many whole teams as the recipe's batch at the recipe's team size
-      (line: 256 agent rows at 5 agents, 512 at 10). On 256 rows, stage 10 of line ended at
-      89 / 0 / 100 / 96 / 100 % (seeds 0-4, one critic diverging); on 512, at 100 % on every seed
-      (benchmarks/results/curriculum_line10.md);
+      (line: 256 agent rows at 5 agents, 512 at 10; why: benchmarks/results/curriculum_line10.md);
     - the budget the last team would get from scratch, split over the stages (Table 3's rule:
       line 5, 10 gets 2M a stage).
 
@@ -528,7 +523,7 @@ def curriculum_stages(
     top of every stage as given, a dict merged into its section: ``seed=1``, ``eval_freq=...``, or
     ``algorithm={"batch_size": 512}`` to hold one batch at every stage; ``later`` on top of every
     stage after the first, which start from carried-over weights: ``{"algorithm": {"learning_rate":
-    1e-4}}`` (navigation 11 from 7 agents trained at 1e-3: 51.7 ± 4.0 % at the end against 37.7 ± 5.2).
+    1e-4}}`` (measured: benchmarks/results/curriculum_navigation3-7-11-15_carried-lr.md).
     """
     if len(sizes) < 2:
         raise ConfigError(f"a curriculum needs at least two team sizes, like 5,10; got {sizes}")

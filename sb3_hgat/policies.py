@@ -385,9 +385,8 @@ class HGATPolicy(SACPolicy):
         included (``actor_average``), updated after every actor step; deterministic actions
         (``predict(deterministic=True)``, evaluation) come from it, exploration and the updates from
         the trained actor. The trained policy swings between evaluations; its average does less
-        (navigation N = 3, seeds 0-2: S% 82-99 at every evaluation from 250k agent-steps on, against
-        49-96 in runs without it). Default 0.001, about the last thousand updates; None: no copy,
-        deterministic actions from the trained actor.
+        (benchmarks/results/ablations.md, "averaged actor"). Default 0.001, about the last thousand
+        updates; None: no copy, deterministic actions from the trained actor.
     """
 
     actor: HGATActor

@@ -240,9 +240,8 @@ def test_a_larger_team_on_its_tasks_recipe_budget_is_told_to_give_more_agent_ste
         assert ("note:" in errors[argv]) == noted, (argv, errors[argv])
     assert errors["--n-agents", "7"].splitlines()[0] == (
         "sb3-hgat train: note: 450000 agent-steps is navigation's recipe for 3 agents; 7 agents need more: a "
-        "curriculum from 3 (sb3-hgat curriculum --task navigation --stages 3,7; navigation 3 -> 7 reached 88 % at 7, "
-        "from scratch on as many agent-steps 47 %; line 5 -> 10: 99 against 9 %), or --timesteps (navigation with 7: "
-        "3M, benchmarks/recipes/navigation7_3m.yaml)"
+        "curriculum from 3 (sb3-hgat curriculum --task navigation --stages 3,7; see benchmarks/results/curriculum_*.md "
+        "in the source repository), or a larger --timesteps"
     )
 
 
