@@ -12,7 +12,21 @@ LAYERS = {  # a module may import its own layer and the ones below
     "env adapter": ["layout", "graph_obs", "physics", "mpe", "vec_env", "registry", "normalize"],
     "networks": ["hgat", "relation", "extractors", "policies"],
     "algorithms": ["buffers", "team", "hgat_sac", "baselines", "maddpg"],
-    "application": ["provenance", "evaluation", "experiment", "attention_plot", "cli", "__main__", "__init__"],
+    "application": [
+        "provenance",
+        "evaluation",
+        "recipes",
+        "settings",
+        "models",
+        "checkpoints",
+        "training",
+        "curriculum",
+        "experiment",
+        "attention_plot",
+        "cli",
+        "__main__",
+        "__init__",
+    ],
 }
 RANK = {module: rank for rank, modules in enumerate(LAYERS.values()) for module in modules}
 NEVER = ("envs", "tune", "benchmarks", "sb3_hgat.envs", "sb3_hgat.tune")
