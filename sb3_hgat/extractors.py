@@ -15,6 +15,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from sb3_hgat.hgat import HGAT, mlp
 from sb3_hgat.layout import EntityLayout, layout_of
 from sb3_hgat.relation import RelationConvolution
+from sb3_hgat.vec_env import team_shape
 
 
 def require_layout(observation_space: gym.Space) -> EntityLayout:
@@ -81,15 +82,9 @@ class DGNExtractor(BaseFeaturesExtractor):
         self.n_agents = 1  # the team size: the algorithm sets it from its env
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
-        rows = observations.shape[0]
-        n = self.n_agents if rows % self.n_agents == 0 else 1 if rows == 1 else 0
-        if not n:
-            raise ValueError(
-                f"DGN reads whole teams of {self.n_agents} agents, one after the other, or a single agent; "
-                f"got {rows} observations"
-            )
-        teams = observations.view(rows // n, n, -1)  # (B, N, D)
-        h = self.encoder(observations).view(rows // n, n, -1)  # (B, N, E)
+        shape = team_shape(observations.shape[0], self.n_agents, "DGN")
+        teams = observations.view(*shape, -1)  # (B, N, D)
+        h = self.encoder(observations).view(*shape, -1)  # (B, N, E)
         return self.convolution(h, teams[..., :2]).flatten(0, 1)
 
 

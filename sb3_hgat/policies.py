@@ -44,6 +44,7 @@ from torch.distributions import Normal
 
 from sb3_hgat.extractors import HGATExtractor
 from sb3_hgat.hgat import masked_attention
+from sb3_hgat.vec_env import team_shape
 
 CRITICS = ("central", "two_stage", "local")
 
@@ -243,14 +244,7 @@ class HGATActor(Actor):
         features = self.extract_features(obs, self.features_extractor)
         if self.communication is None:
             return self.dist_params(features)
-        rows = features.shape[0]
-        n = self.n_agents if rows % self.n_agents == 0 else 1 if rows == 1 else 0
-        if not n:
-            raise ValueError(
-                f"the communicating actor reads whole teams of {self.n_agents} agents, one after the "
-                f"other, or a single agent; got {rows} observations"
-            )
-        teams = (rows // n, n)
+        teams = team_shape(features.shape[0], self.n_agents, "the communicating actor")
         h = self.communicate(features.view(*teams, -1), obs.view(*teams, -1))
         return self.dist_params(h.flatten(0, 1))
 

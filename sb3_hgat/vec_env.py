@@ -45,6 +45,20 @@ def _as_opponent(opponent: Any) -> Opponent | None:
     raise TypeError(f"opponent must be callable (env, observations) -> actions or have predict(), got {opponent!r}")
 
 
+def team_shape(rows: int, n_agents: int, reader: str) -> tuple[int, int]:
+    """(teams, agents) of ``rows`` observations that a module reading whole teams gets: teams of
+    ``n_agents`` one after the other (the team VecEnv's slot order and the replay buffer's), or a
+    single agent alone; anything else is refused, naming the ``reader``."""
+    if rows % n_agents == 0:
+        return rows // n_agents, n_agents
+    if rows == 1:
+        return 1, 1
+    raise ValueError(
+        f"{reader} reads whole teams of {n_agents} agents, one after the other, or a single agent; "
+        f"got {rows} observations"
+    )
+
+
 class MultiAgentVecEnv(VecEnv):
     """An SB3 ``VecEnv`` over ``n_envs`` PettingZoo parallel games, one slot per controlled agent.
 
