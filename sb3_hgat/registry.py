@@ -6,7 +6,7 @@ call time and never imports the tasks' modules, so anyone can add a task without
     env = make_vec_env("my_task", n_agents=6, n_envs=8, seed=0)
 
 An entry point (a ``"module:attribute"`` string or the object itself) builds one game: a callable
-``(n_agents, **kwargs) -> PettingZoo ParallelEnv`` whose observation spaces are ``GraphBox``es
+``(n_agents, **kwargs) -> ParallelEnv`` whose observation spaces are each a ``GraphBox``
 (an :class:`sb3_hgat.mpe.MPEGraphEnv` subclass, say).
 """
 
