@@ -32,9 +32,8 @@ RECIPE_POLICY = {"net_arch": [64, 64], "features_extractor_kwargs": {"embed_dim"
 
 def defaults_model(seed: int, **env_kwargs: Any) -> Any:
     """HGATSAC on its own defaults, before ``learn``."""
-    from sb3_hgat.envs import make_vec_env
-
     from sb3_hgat import HGATSAC
+    from sb3_hgat.envs import make_vec_env
 
     env = make_vec_env("navigation", n_agents=3, n_envs=8, seed=seed, **env_kwargs)
     return HGATSAC("MlpPolicy", env, seed=seed)
@@ -42,9 +41,8 @@ def defaults_model(seed: int, **env_kwargs: Any) -> Any:
 
 def recipe_model(seed: int, **env_kwargs: Any) -> Any:
     """The quick start's snippet, before ``learn``: ``sb3-hgat train``'s settings written out."""
-    from sb3_hgat.envs import make_vec_env
-
     from sb3_hgat import HGATSAC
+    from sb3_hgat.envs import make_vec_env
 
     env = make_vec_env("navigation", n_agents=3, n_envs=8, seed=seed, **env_kwargs)
     return HGATSAC("MlpPolicy", env, batch_size=256, train_freq=2, policy_kwargs=RECIPE_POLICY, seed=seed)

@@ -184,10 +184,10 @@ def matmul_gflop(model, batch_size: int) -> float:
 
 def filled_models(n_agents: int, batch_size: int, device: str) -> dict:
     """HGATSAC and SB3 SAC on their defaults, on one navigation VecEnv, replay filled with real steps."""
-    from sb3_hgat.envs import make_vec_env
     from stable_baselines3 import SAC
 
     from sb3_hgat import HGATSAC
+    from sb3_hgat.envs import make_vec_env
 
     env = make_vec_env("navigation", n_agents, n_envs=8, seed=0)
     models = {}

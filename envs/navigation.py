@@ -20,9 +20,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+
 from sb3_hgat.envs.control import steer_to_slots
 from sb3_hgat.envs.scenarios import scenario
-
 from sb3_hgat.mpe import MPEGraphEnv, force_to_action
 
 COVER_RADIUS = 0.1

@@ -31,9 +31,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from sb3_hgat.envs.scenarios import scenario
 from scipy.optimize import linear_sum_assignment
 
+from sb3_hgat.envs.scenarios import scenario
 from sb3_hgat.mpe import MPEGraphEnv
 
 N_PREY = 2

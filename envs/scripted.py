@@ -14,10 +14,10 @@ import argparse
 from typing import Any
 
 import numpy as np
+
 from sb3_hgat.envs.control import steer_to_slots
 from sb3_hgat.envs.pursuit import chase
 from sb3_hgat.envs.tasks import get_task, make_env
-
 from sb3_hgat.mpe import MPEGraphEnv
 
 

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 import torch
 from conftest import TINY
-from sb3_hgat.envs import make_vec_env
 
 from sb3_hgat import DGN, MAAC, MADDPG, DGNExtractor, FlatExtractor, G2ANet
+from sb3_hgat.envs import make_vec_env
 from sb3_hgat.maddpg import own_first
 from sb3_hgat.policies import TwoStageAttention
 

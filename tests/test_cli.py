@@ -7,10 +7,10 @@ import pytest
 import torch
 import yaml
 from conftest import killed_at_evaluation
-from sb3_hgat.envs import make_vec_env
 
 from sb3_hgat import HGATSAC
 from sb3_hgat.cli import main
+from sb3_hgat.envs import make_vec_env
 from sb3_hgat.experiment import DEFAULTS, ConfigError, carry_over, load_hyperparams, play_episode
 
 TINY = {

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 from conftest import TINY
-from sb3_hgat.envs import make_vec_env
 
 from sb3_hgat import DGN, DGNExtractor
+from sb3_hgat.envs import make_vec_env
 from sb3_hgat.relation import nearest_neighbours
 
 SMALL = {"learning_starts": 100, "batch_size": 64, "seed": 0}

@@ -3,11 +3,11 @@
 import gymnasium as gym
 import numpy as np
 import pytest
+
 from sb3_hgat.envs import make_env
 from sb3_hgat.envs.formation import SLOT_RADIUS
 from sb3_hgat.envs.pursuit import chase
 from sb3_hgat.envs.scenarios import scenario
-
 from sb3_hgat.graph_obs import GraphObservation
 from sb3_hgat.layout import layout_of
 from sb3_hgat.mpe import MPEGraphEnv

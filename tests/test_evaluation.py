@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 from gymnasium import spaces
-from sb3_hgat.envs import make_vec_env
-from sb3_hgat.envs.navigation import scripted_navigation
 from stable_baselines3.common.vec_env import VecEnv
 
+from sb3_hgat.envs import make_vec_env
+from sb3_hgat.envs.navigation import scripted_navigation
 from sb3_hgat.evaluation import evaluate
 
 

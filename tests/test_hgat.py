@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 import torch
-from sb3_hgat.envs import make_env, make_vec_env
 from stable_baselines3 import PPO, SAC
 
 from sb3_hgat import GraphAttentionExtractor, HGATExtractor
+from sb3_hgat.envs import make_env, make_vec_env
 from sb3_hgat.hgat import HGAT
 from sb3_hgat.layout import EntityGroup, EntityLayout, layout_of
 

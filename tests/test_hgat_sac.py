@@ -8,10 +8,10 @@ import torch
 from conftest import TINY
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
-from sb3_hgat.envs import TASKS, make_vec_env
-from sb3_hgat.envs.scenarios import scenario
 
 from sb3_hgat import HGATSAC, MultiAgentReplayBuffer
+from sb3_hgat.envs import TASKS, make_vec_env
+from sb3_hgat.envs.scenarios import scenario
 from sb3_hgat.layout import EntityGroup, EntityLayout, GraphBox
 from sb3_hgat.policies import TeamAttention
 

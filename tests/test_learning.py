@@ -3,14 +3,16 @@
 from functools import partial
 
 import numpy as np
-from sb3_hgat.envs import make_vec_env
+import pytest
 
 from sb3_hgat import HGATSAC
+from sb3_hgat.envs import make_vec_env
 from sb3_hgat.evaluation import evaluate
 
 EVAL_SEED, EVAL_EPISODES = 10_000, 40
 
 
+@pytest.mark.slow
 def test_hgatsac_beats_random_on_two_agent_navigation():
     # the navigation recipe's force action and the main job's learning rate and discount
     # (sb3-hgat train's), without its success bonus so that both teams' returns are the same sum

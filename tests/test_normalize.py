@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
-from sb3_hgat.envs import make_vec_env
 from stable_baselines3.common.vec_env import VecNormalize
 
 from sb3_hgat import HGATSAC, GraphVecNormalize
+from sb3_hgat.envs import make_vec_env
 from sb3_hgat.layout import layout_of
 
 TINY = {"net_arch": [16], "features_extractor_kwargs": {"embed_dim": 8, "n_heads": 2, "hops": 1}}

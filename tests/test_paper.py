@@ -10,6 +10,7 @@ from benchmarks.paper import main
 from sb3_hgat.provenance import provenance
 
 
+@pytest.mark.slow
 def test_the_smoke_table_1_runs_every_cell_resumes_a_killed_grid_and_writes_its_table(tmp_path, capsys):
     argv = ["--table", "1", "--budget", "smoke", "--seeds", "0", "--workers", "2"]
     argv += ["--results", str(tmp_path / "results"), "--runs", str(tmp_path)]
@@ -37,6 +38,7 @@ def test_the_wall_clock_names_each_cpu_with_its_runs_and_the_runs_that_predate_t
     assert machines(runs) == "on Xeon A (2 runs); Xeon A + Xeon B (1 run); CPU not recorded (1 run)"
 
 
+@pytest.mark.slow
 def test_table_3_is_the_curriculum_against_scratch(tmp_path):
     argv = ["--table", "3", "--budget", "smoke", "--seeds", "0", "--workers", "1"]
     main([*argv, "--results", str(tmp_path / "results"), "--runs", str(tmp_path)])
@@ -95,6 +97,7 @@ def budget_900(monkeypatch):
     monkeypatch.setattr(paper, "budget_overrides", lambda *args: {**smoke(*args), "timesteps": 900})
 
 
+@pytest.mark.slow
 def test_a_cell_killed_mid_run_goes_on_from_its_checkpoint_to_the_same_budget(tmp_path, monkeypatch, budget_900):
     from benchmarks.paper import run_cell
     from sb3_hgat import HGATSAC

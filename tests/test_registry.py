@@ -28,6 +28,7 @@ def test_the_papers_tasks_are_registered_with_their_team_sizes():
     assert pursuit.n_agents == 4  # the prey are the opponent's, not slots
 
 
+@pytest.mark.slow
 def test_a_registered_task_of_ones_own_trains_evaluates_and_transfers(rendezvous, tmp_path):
     env = make_vec_env("rendezvous", n_agents=3, n_envs=4, seed=0)
     model = HGATSAC("MlpPolicy", env, policy_kwargs=TINY, learning_starts=300, batch_size=96, gamma=0.9, seed=0)

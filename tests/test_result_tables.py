@@ -100,6 +100,7 @@ def test_the_task_table_rebuilds_from_the_committed_summaries_alone(tmp_path, mo
     assert "| 100 / 98 / 100 | **99.3 ± 1.2** | 100 / 99 / 100: **99.7 ± 0.6** |" in line
 
 
+@pytest.mark.slow
 def test_the_committed_task_table_is_what_its_command_builds_from_the_committed_summaries(tmp_path, monkeypatch):
     import benchmarks.tasks as tasks
 
@@ -156,6 +157,7 @@ def test_the_run_split_times_each_part_inside_the_learn_loop_once():
     assert parts[3] >= 0 and abs(sum(parts) - whole) < 0.02  # update, action and env nested in the loop, none twice
 
 
+@pytest.mark.slow
 def test_the_curriculum_summary_holds_each_stage_its_untrained_transfer_and_seeds_run_elsewhere(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     results = tmp_path / "results"

@@ -10,12 +10,12 @@ import optuna
 import pytest
 import yaml
 from optuna.trial import TrialState
+
+from sb3_hgat.cli import main as sb3_hgat_main
 from sb3_hgat.tune.cli import main
 from sb3_hgat.tune.objective import Objective
 from sb3_hgat.tune.storage import open_storage
 from sb3_hgat.tune.worker import CAP_REACHED, run_worker, under_cap
-
-from sb3_hgat.cli import main as sb3_hgat_main
 
 TINY_BASE = {"n_envs": 2, "eval_episodes": 4}
 FINISHED = (TrialState.COMPLETE, TrialState.PRUNED)
@@ -166,6 +166,7 @@ def worker(storage, name, base_yaml, n_trials, extra=()):
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
 
 
+@pytest.mark.slow
 def test_a_killed_worker_loses_no_finished_trial_and_the_study_resumes(tmp_path, base_yaml):
     storage, n = tmp_path / "study.log", 4
     proc = worker(storage, "resume", base_yaml, n)
@@ -214,6 +215,7 @@ def test_a_trial_waiting_in_the_queue_counts_toward_the_cap():
     assert under_cap(study, 3, cap=4)
 
 
+@pytest.mark.slow
 def test_two_workers_on_one_journal_file_finish_exactly_n_trials(tmp_path, base_yaml):
     two_workers_finish_exactly(tmp_path / "study.log", base_yaml, 4)
 

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 import supersuit as ss
-from sb3_hgat.envs import TASKS, make_vec_env
-from sb3_hgat.envs.scenarios import scenario
 from stable_baselines3 import SAC
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
+from sb3_hgat.envs import TASKS, make_vec_env
+from sb3_hgat.envs.scenarios import scenario
 from sb3_hgat.mpe import MPEGraphEnv
 from sb3_hgat.vec_env import MultiAgentVecEnv
 

@@ -17,12 +17,12 @@ from typing import Any
 
 import optuna
 from optuna.storages import BaseStorage
+
+from sb3_hgat.experiment import ConfigError, load_hyperparams
 from sb3_hgat.tune.objective import Objective
 from sb3_hgat.tune.search_space import SPACES
 from sb3_hgat.tune.storage import StorageError, open_storage
 from sb3_hgat.tune.worker import pruners, run_worker, samplers
-
-from sb3_hgat.experiment import ConfigError, load_hyperparams
 
 
 def base_config(args: argparse.Namespace) -> dict[str, Any]:

@@ -8,10 +8,10 @@ from typing import Any
 
 import numpy as np
 import optuna
-from sb3_hgat.tune.search_space import SPACES
 
 from sb3_hgat.evaluation import Evaluation, TeamEvalCallback
 from sb3_hgat.experiment import EVAL_SEED, deep_update, make_envs, make_eval_envs, new_model
+from sb3_hgat.tune.search_space import SPACES
 
 
 def score(result: Evaluation) -> float:

@@ -8,6 +8,7 @@ from pathlib import Path
 import optuna
 import yaml
 from optuna.trial import TrialState
+
 from sb3_hgat.tune.objective import Objective
 
 

@@ -17,6 +17,7 @@ from collections.abc import Callable
 import optuna
 from optuna.storages import BaseStorage
 from optuna.trial import TrialState
+
 from sb3_hgat.tune.storage import fail_dead_workers_trials, heartbeat, mark_worker, worker_name
 
 FINISHED = (TrialState.COMPLETE, TrialState.PRUNED)
