@@ -4,7 +4,9 @@ choosing the best of the last few on validation games."""
 from __future__ import annotations
 
 import json
+import os
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -23,17 +25,36 @@ START = "start.zip"  # the weights a curriculum's stage starts from, carried ove
 
 
 class Checkpoints(CheckpointCallback):
-    """SB3's CheckpointCallback that keeps only the latest replay buffer: each is the whole buffer
-    (hundreds of MB at 1M agent-steps), and a resumed run needs only the last one."""
+    """SB3's CheckpointCallback, with each file written whole or not at all (to a temporary name,
+    then renamed, the model last: a process killed while saving leaves the checkpoint before), and
+    only the latest replay buffer kept: each is the whole buffer (hundreds of MB at 1M agent-steps),
+    and a resumed run needs only the last one."""
 
     def _on_step(self) -> bool:
-        keep = super()._on_step()
-        if self.save_replay_buffer and self.n_calls % self.save_freq == 0:
+        if self.n_calls % self.save_freq:
+            return True
+        model = self.model
+        if self.save_replay_buffer and getattr(model, "replay_buffer", None) is not None:
             latest = Path(self._checkpoint_path("replay_buffer_", extension="pkl"))
+            write_whole(latest, model.save_replay_buffer)
             for old in Path(self.save_path).glob("model_replay_buffer_*_steps.pkl"):
                 if old != latest:
                     old.unlink()
-        return keep
+        if self.save_vecnormalize and model.get_vec_normalize_env() is not None:
+            write_whole(
+                Path(self._checkpoint_path("vecnormalize_", extension="pkl")), model.get_vec_normalize_env().save
+            )
+        write_whole(Path(self._checkpoint_path(extension="zip")), model.save)
+        return True
+
+
+def write_whole(path: Path, save: Callable[[Any], None]) -> None:
+    """``save(file)`` into ``path`` through a temporary file, renamed once it is complete."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    unfinished = path.with_name(path.name + ".partial")
+    with unfinished.open("wb") as file:
+        save(file)
+    os.replace(unfinished, path)
 
 
 def has_finished(out: Path) -> bool:

@@ -10,6 +10,7 @@ import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import optuna
 from optuna.storages import BaseStorage, JournalStorage, RDBStorage
@@ -23,7 +24,7 @@ class StorageError(ValueError):
     """A storage that cannot be opened: a bad URL, an unreachable database."""
 
 
-def open_storage(spec: str | None) -> BaseStorage:
+def open_storage(spec: str | None, failed_trial_callback: Any = None) -> BaseStorage:
     """``None`` -> ``runs/optuna.db``; ``*.log`` -> journal file; ``*.db`` -> SQLite; ``URL`` -> RDB."""
     if spec is None:
         DEFAULT_SQLITE.parent.mkdir(parents=True, exist_ok=True)
@@ -43,7 +44,7 @@ def open_storage(spec: str | None) -> BaseStorage:
         # heartbeats let a restarted worker fail the trials of a worker that was killed
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            return RDBStorage(spec, heartbeat_interval=30, grace_period=90)
+            return RDBStorage(spec, heartbeat_interval=30, grace_period=90, failed_trial_callback=failed_trial_callback)
     except ImportError as error:
         raise StorageError(f"storage {spec!r} needs a database driver: {error}") from error
     except Exception as error:  # sqlalchemy's ArgumentError, OperationalError, ...
@@ -76,17 +77,21 @@ def fail_dead_workers_trials(study: optuna.Study, storage: BaseStorage) -> list[
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
         optuna.storages.fail_stale_trials(study)  # a no-op on storages without heartbeats
-    host = socket.gethostname()
     failed = []
     for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         worker = trial.user_attrs.get("worker", "")
-        name, _, pid = worker.rpartition(":")
-        if name == host and pid.isdigit() and not _alive(int(pid)):
+        if is_dead(worker):
             number = trial_id(storage, study, trial.number)
             storage.set_trial_user_attr(number, "fail_reason", f"worker {worker} died mid-trial")
             storage.set_trial_state_values(number, TrialState.FAIL)
             failed.append(trial.number)
     return failed
+
+
+def is_dead(worker: str) -> bool:
+    """Whether ``worker`` (``host:pid``, :func:`worker_name`) is a process of this host that has exited."""
+    name, _, pid = worker.rpartition(":")
+    return name == socket.gethostname() and pid.isdigit() and not _alive(int(pid))
 
 
 def _alive(pid: int) -> bool:

@@ -1,0 +1,172 @@
+"""The paper's grid on a distributed engine: Optuna's storages, a grid as a study, each run a trial.
+
+    python -m benchmarks.grid submit --table 1 --storage runs/grid.log [--budget laptop] [--methods ..] [--seeds ..]
+    python -m benchmarks.grid work --storage runs/grid.log          # as many workers as you like, anywhere
+    python -m benchmarks.grid collect --storage runs/grid.log       # the results where --aggregate-only reads them
+
+``submit`` puts every run of the grid that is neither finished nor queued into the study as a waiting
+trial. Each ``work`` process takes waiting trials one at a time (the storage hands each to one worker
+only) and runs it as ``benchmarks.paper`` does (:func:`benchmarks.paper.run_cell`: train, evaluate,
+write its JSON), storing the result in the trial. A worker that dies leaves its trial running; the
+next worker to look fails it (by process id on the same host, by heartbeat on PostgreSQL) and
+queues the run again, and the run goes on from its last checkpoint where the run folders are
+shared (one host, or a shared file system; elsewhere it starts over). ``collect`` writes every
+finished trial's result as the run JSON that ``benchmarks.paper --aggregate-only`` reads.
+
+Storage: a journal file (``*.log``) for processes on one host, ``postgresql://...`` across machines
+(the ``[postgres]`` extra). Why Optuna's storages and not Ray: they are already a dependency, a
+study is a durable queue with atomic hand-out, and a run is an hour-long process, so nothing is
+gained from Ray's scheduling of many small tasks, while Ray would need a head node up for the whole
+grid (a session's end would lose it); Ray was not installed and measured here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import optuna
+from optuna.exceptions import UpdateFinishedTrialError
+from optuna.storages import BaseStorage
+from optuna.trial import TrialState
+
+from benchmarks.paper import METHODS, RESULTS, finished_runs, grid, job_name, run_cell
+from sb3_hgat.tune.storage import heartbeat, is_dead, open_storage, trial_id, worker_name
+
+QUEUED = (TrialState.WAITING, TrialState.RUNNING, TrialState.COMPLETE)
+
+
+def open_grid(storage: BaseStorage, name: str) -> optuna.Study:
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    return optuna.create_study(storage=storage, study_name=name, load_if_exists=True, direction="maximize")
+
+
+def jobs_in(study: optuna.Study, states: tuple[TrialState, ...]) -> list[tuple]:
+    return [
+        tuple(t.user_attrs["job"]) for t in study.get_trials(deepcopy=False, states=states) if "job" in t.user_attrs
+    ]
+
+
+def submit(study: optuna.Study, jobs: list[tuple], results: Path = RESULTS) -> list[tuple]:
+    """Queue the ``jobs`` that are neither queued, running nor finished (here or in the study)."""
+    taken = set(jobs_in(study, QUEUED))
+    done = {budget: finished_runs(budget, results) for budget in {job[4] for job in jobs}}
+    new = [job for job in jobs if job not in taken and job_name(job) not in done[job[4]]]
+    for job in new:
+        study.enqueue_trial({}, user_attrs={"job": list(job), "name": job_name(job)})
+    return new
+
+
+def requeue_dead_workers_runs(study: optuna.Study, storage: BaseStorage) -> list[str]:
+    """Fail the running trials whose worker died and queue their runs again, each once: the storage
+    refuses a second update of a finished trial, so only the worker that failed it queues it. On
+    storages with heartbeats (PostgreSQL) Optuna fails the silent ones and its retry callback
+    (:func:`grid_storage`) queues them. Returns the runs queued again."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        optuna.storages.fail_stale_trials(study)  # a no-op without heartbeats
+    again = []
+    for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        worker = trial.user_attrs.get("worker", "")
+        if "job" not in trial.user_attrs or not is_dead(worker):
+            continue
+        number = trial_id(storage, study, trial.number)
+        try:
+            storage.set_trial_user_attr(number, "fail_reason", f"worker {worker} died mid-run")
+            storage.set_trial_state_values(number, TrialState.FAIL)
+        except UpdateFinishedTrialError:
+            continue  # another worker failed it first, and queues it
+        study.enqueue_trial({}, user_attrs={"job": trial.user_attrs["job"], "name": trial.user_attrs["name"]})
+        again.append(trial.user_attrs["name"])
+    return again
+
+
+def grid_storage(spec: str) -> BaseStorage:
+    """The grid's storage; on PostgreSQL, runs of workers gone silent are queued again once each."""
+    retry = (
+        getattr(optuna.storages, "RetryHeartbeatStaleTrialCallback", None) or optuna.storages.RetryFailedTrialCallback
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        return open_storage(spec, failed_trial_callback=retry(max_retry=3))
+
+
+def work(
+    study: optuna.Study, storage: BaseStorage, results: Path = RESULTS, runs: Path = Path("runs"), log: Any = print
+) -> list[str]:
+    """Run the grid's waiting trials until none is left; returns the runs this worker finished."""
+    finished = []
+    while True:
+        for name in requeue_dead_workers_runs(study, storage):
+            log(f"{name}: its worker died; queued again")
+        if not study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
+            running = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
+            if not running:
+                return finished
+            time.sleep(1.0)  # another worker's run may yet die and come back to the queue
+            continue
+        trial = study.ask()
+        trial.set_user_attr("worker", worker_name())
+        if "job" not in trial.user_attrs:  # another worker took the last waiting run first
+            study.tell(trial, state=TrialState.FAIL)
+            continue
+        job = tuple(trial.user_attrs["job"])
+        log(f"{job_name(job)}: running")
+        try:
+            with heartbeat(study, storage, trial):
+                name = run_cell(job, results, runs)  # type: ignore[arg-type]
+        except Exception as error:  # a crashing run is recorded, not retried: it is a bug to look at
+            trial.set_user_attr("fail_reason", f"{type(error).__name__}: {error}")
+            study.tell(trial, state=TrialState.FAIL)
+            log(f"{job_name(job)}: failed ({error})")
+            continue
+        result = json.loads((results / "paper_runs" / job[4] / f"{name}.json").read_text())
+        trial.set_user_attr("result", result)
+        study.tell(trial, result["success_rate"])
+        finished.append(name)
+        log(f"{name}: done")
+
+
+def collect(study: optuna.Study, results: Path = RESULTS) -> list[str]:
+    """Write every finished trial's result as its run JSON (where ``--aggregate-only`` reads)."""
+    written = []
+    for trial in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+        job, result = trial.user_attrs["job"], trial.user_attrs["result"]
+        path = results / "paper_runs" / job[4] / f"{trial.user_attrs['name']}.json"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(result, indent=2))
+        written.append(trial.user_attrs["name"])
+    return written
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("command", choices=["submit", "work", "collect"])
+    parser.add_argument("--storage", required=True, help="a journal file (*.log) or a postgresql:// URL")
+    parser.add_argument("--study-name", default="paper-grid")
+    parser.add_argument("--table", type=int, choices=[1, 2, 3], default=1)
+    parser.add_argument("--budget", default="laptop", choices=["smoke", "laptop", "paper"])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
+    parser.add_argument("--tasks", nargs="+", help="columns, as benchmarks.paper takes them; default: all")
+    parser.add_argument("--results", type=Path, default=RESULTS)
+    parser.add_argument("--runs", type=Path, default=Path("runs"))
+    args = parser.parse_args(argv)
+    storage = grid_storage(args.storage)
+    study = open_grid(storage, args.study_name)
+    if args.command == "submit":
+        new = submit(study, grid(args.table, args.methods, args.seeds, args.budget, args.tasks), args.results)
+        print(f"queued {len(new)} runs: {', '.join(map(job_name, new)) or 'none'}")
+    elif args.command == "work":
+        finished = work(study, storage, args.results, args.runs)
+        print(f"this worker finished {len(finished)} runs")
+    else:
+        print(f"wrote {', '.join(collect(study, args.results)) or 'nothing'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,56 @@
+"""The grid on a distributed engine: workers in separate processes share one grid through Optuna's
+storage, a killed worker's run is picked up by another from its last checkpoint, and every run is
+done exactly once."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import optuna
+import pytest
+from optuna.trial import TrialState
+
+from benchmarks.grid import main
+from benchmarks.paper import finished_runs
+
+ROOT = Path(__file__).parents[1]
+
+
+@pytest.mark.slow
+def test_two_workers_finish_a_smoke_grid_once_each_after_one_is_killed_mid_run(tmp_path):
+    storage, results, runs = tmp_path / "grid.log", tmp_path / "results", tmp_path / "runs"
+    grid = ["--storage", str(storage), "--budget", "smoke", "--methods", "hgatsac", "--tasks", "navigation"]
+    grid += ["--seeds", "0", "1", "2", "3", "--results", str(results), "--runs", str(runs)]
+    main(["submit", *grid])
+    main(["submit", *grid])  # submitting again queues nothing twice
+    work = [sys.executable, "-m", "benchmarks.grid", "work", *grid]
+    killed, other = (subprocess.Popen(work, cwd=ROOT, stdout=subprocess.PIPE, text=True) for _ in range(2))
+    study = optuna.load_study(
+        study_name="paper-grid",
+        storage=optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(str(storage))),
+    )
+    victim, deadline = None, time.time() + 300
+    while victim is None and time.time() < deadline:  # kill it mid-run, after the run's first checkpoint
+        time.sleep(0.05)
+        for trial in study.get_trials(states=(TrialState.RUNNING,)):
+            folder = runs / "paper" / "smoke" / trial.user_attrs["name"]
+            if trial.user_attrs.get("worker", "").endswith(f":{killed.pid}") and any(folder.glob("checkpoints/*.zip")):
+                victim = trial.user_attrs["name"]
+    assert victim is not None, "the worker to kill never reached a checkpoint"
+    killed.send_signal(signal.SIGKILL)
+    killed.wait()
+    assert other.wait(timeout=600) == 0, other.stdout.read()
+    trials = study.get_trials()
+    done = sorted(t.user_attrs["name"] for t in trials if t.state == TrialState.COMPLETE)
+    assert done == [f"hgatsac-navigation3-seed{s}" for s in range(4)]  # every run, each exactly once
+    died = [t for t in trials if "died mid-run" in t.user_attrs.get("fail_reason", "")]
+    assert [t.user_attrs["name"] for t in died] == [victim]
+    attempts = (runs / "paper" / "smoke" / victim / "attempts.jsonl").read_text().splitlines()
+    assert len(attempts) == 2  # the killed run went on in the other worker, from its checkpoint
+    main(["collect", *grid])
+    collected = finished_runs("smoke", results)
+    assert sorted(collected) == done and all(run["settings"] and run["provenance"] for run in collected.values())
+    assert json.loads((results / "paper_runs" / "smoke" / f"{victim}.json").read_text())["timesteps"] == 600
