@@ -5,12 +5,15 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import shutil
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 from stable_baselines3.common.callbacks import CheckpointCallback
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.type_aliases import TrainFrequencyUnit
 
@@ -34,16 +37,15 @@ class Checkpoints(CheckpointCallback):
         if self.n_calls % self.save_freq:
             return True
         model = self.model
-        if self.save_replay_buffer and getattr(model, "replay_buffer", None) is not None:
+        if self.save_replay_buffer and isinstance(model, OffPolicyAlgorithm) and model.replay_buffer is not None:
             latest = Path(self._checkpoint_path("replay_buffer_", extension="pkl"))
             write_whole(latest, model.save_replay_buffer)
             for old in Path(self.save_path).glob("model_replay_buffer_*_steps.pkl"):
                 if old != latest:
                     old.unlink()
-        if self.save_vecnormalize and model.get_vec_normalize_env() is not None:
-            write_whole(
-                Path(self._checkpoint_path("vecnormalize_", extension="pkl")), model.get_vec_normalize_env().save
-            )
+        normalizer = model.get_vec_normalize_env()
+        if self.save_vecnormalize and normalizer is not None:  # as VecNormalize.save, which takes a path only
+            write_whole(Path(self._checkpoint_path("vecnormalize_", extension="pkl")), partial(pickle.dump, normalizer))
         write_whole(Path(self._checkpoint_path(extension="zip")), model.save)
         return True
 

@@ -65,7 +65,7 @@ def curriculum_stages(
         raise ConfigError(f"unknown settings {sorted(unknown)}; known: {', '.join(DEFAULTS)}")
     recipe = load_hyperparams(hyperparams, task, algo, shared=True)
     batch = recipe["algorithm"].get("batch_size")
-    stages = []
+    stages: list[dict[str, Any]] = []
     for n in sizes:
         config = load_hyperparams(hyperparams, task, algo, n, shared=True)
         if batch is not None:

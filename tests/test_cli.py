@@ -518,3 +518,24 @@ def test_an_out_folder_that_cannot_be_made_is_one_line_and_exit_code_2(tmp_path,
     assert main([*argv, "--no-progress-bar"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"error: cannot create the run folder {blocker / 'run'}: Not a directory" in err
+
+
+def test_checkpoints_hold_a_normaliser_and_the_replay_buffer_whole(tmp_path):
+    import pickle
+
+    from stable_baselines3 import SAC
+
+    from sb3_hgat import GraphVecNormalize, make_vec_env
+    from sb3_hgat.checkpoints import Checkpoints
+
+    env = GraphVecNormalize(make_vec_env("navigation", 3, n_envs=1, seed=0))
+    model = SAC("MlpPolicy", env, learning_starts=10, batch_size=8, buffer_size=1000, seed=0)
+    saving = Checkpoints(10, str(tmp_path), "model", save_replay_buffer=True, save_vecnormalize=True)
+    model.learn(60, callback=saving)  # 20 VecEnv steps of 3 agent slots: checkpoints at 30 and 60 agent-steps
+    names = sorted(p.name for p in tmp_path.iterdir())  # no partial file left, one replay buffer kept
+    assert names == [
+        "model_30_steps.zip", "model_60_steps.zip", "model_replay_buffer_60_steps.pkl",
+        "model_vecnormalize_30_steps.pkl", "model_vecnormalize_60_steps.pkl",
+    ]  # fmt: skip
+    restored = pickle.loads((tmp_path / "model_vecnormalize_60_steps.pkl").read_bytes())
+    assert isinstance(restored, GraphVecNormalize) and restored.obs_rms.count == env.obs_rms.count
