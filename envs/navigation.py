@@ -7,8 +7,8 @@ agent's own collision penalty).
 Success: every landmark within 0.1 of some agent; the episode ends there.
 Optional success bonus (``success_bonus=b``, off by default): b to every agent at the step of
 success. The rule's edge is otherwise a faint signal: the distance term differs by a few hundredths
-a step between 0.1 and 0.15, and the learned teams came within 0.2 in 99.7 % of episodes but
-within 0.1 in 85.7 %.
+a step between 0.1 and 0.15, and learned teams came near success far more often than they met it
+(benchmarks/results/ablations.md, "success bonus").
 Optional coverage feature (``coverage=True``, off by default): each landmark's features gain its
 distance to its nearest agent, the quantity the reward and the success rule read. An observer sees
 every position, but HGAT encodes each entity alone and attends from the observer only, so without

@@ -13,17 +13,17 @@ nearest pursuer, summed. Potential-based (Ng et al., 1999), it leaves the optima
 are; ``shaping_gamma`` must be the learner's discount (0.95 by default, HGATSAC's).
 Optional success bonus (``success_bonus=b``, off by default): b to every pursuer at the step the
 last prey is caught. Without it, success costs the team: the episode ends there, and every later
-step a pursuer could have touched an already caught prey pays +10 (learned pursuers touched caught
-prey 5.7 times an episode, 100 episodes, and caught both prey in only 26 %).
+step a pursuer could have touched an already caught prey pays +10, and learned pursuers kept
+touching a caught prey instead of catching the other (benchmarks/results/ablations.md).
 The prey are not controlled: they act through an opponent policy, :class:`ScriptedEscape` by
 default (flee the nearest pursuers, stay inside the arena). The prey keep MPE2's top speed (1.3,
 pursuers 1.0) but, by default, a lower acceleration than MPE2's (``prey_accel`` 1.5 instead of 4.0;
 pursuers 3.0): faster but less agile, so cooperation can corner them. Both are adjustable.
 
-Calibration, 25 steps, 200 episodes, seeds 0-199 (``python -m sb3_hgat.envs.pursuit``): the scripted
+Calibration (``python -m sb3_hgat.envs.pursuit``, 25 steps, 200 episodes): the scripted
 :func:`chase` heuristic (pursuers split over the prey and chase, then all chase the last one)
-succeeds in 66.5 % of episodes with 3 pursuers and the default prey (33.5 % at prey_accel 2.5,
-16.5 % at MPE2's 4.0) and in 85.0 % with 4 pursuers; uniformly random pursuers in 0 %.
+against random pursuers, at several prey accelerations; its figures are in
+benchmarks/results/tasks.md.
 """
 
 from __future__ import annotations

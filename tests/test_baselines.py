@@ -9,7 +9,7 @@ from conftest import TINY
 from sb3_hgat import DGN, MAAC, MADDPG, DGNExtractor, FlatExtractor, G2ANet
 from sb3_hgat.envs import make_vec_env
 from sb3_hgat.maddpg import own_first
-from sb3_hgat.policies import TwoStageAttention
+from sb3_hgat.team_attention import TwoStageAttention
 
 SMALL = {"learning_starts": 100, "batch_size": 64, "seed": 0}
 FLAT = {"net_arch": [32], "features_extractor_kwargs": {"embed_dim": 16}}

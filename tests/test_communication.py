@@ -7,7 +7,7 @@ from conftest import TINY
 
 from sb3_hgat import HGATSAC
 from sb3_hgat.envs import make_vec_env
-from sb3_hgat.policies import TeamCommunication
+from sb3_hgat.team_attention import TeamCommunication
 
 TALKING = {**TINY, "communication_hops": 2, "communication_heads": 2}
 

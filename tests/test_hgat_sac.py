@@ -13,7 +13,7 @@ from sb3_hgat import HGATSAC, MultiAgentReplayBuffer
 from sb3_hgat.envs import TASKS, make_vec_env
 from sb3_hgat.envs.scenarios import scenario
 from sb3_hgat.layout import EntityGroup, EntityLayout, GraphBox
-from sb3_hgat.policies import TeamAttention
+from sb3_hgat.team_attention import TeamAttention
 
 simple_spread = scenario("simple_spread")
 

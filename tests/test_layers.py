@@ -10,7 +10,7 @@ import sb3_hgat
 
 LAYERS = {  # a module may import its own layer and the ones below
     "env adapter": ["layout", "graph_obs", "physics", "mpe", "vec_env", "registry", "normalize"],
-    "networks": ["hgat", "relation", "extractors", "policies"],
+    "networks": ["hgat", "relation", "team_attention", "extractors", "policies"],
     "algorithms": ["buffers", "team", "hgat_sac", "baselines", "maddpg"],
     "application": [
         "provenance",
