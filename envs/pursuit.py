@@ -22,8 +22,8 @@ pursuers 3.0): faster but less agile, so cooperation can corner them. Both are a
 
 Calibration (``python -m sb3_hgat.envs.pursuit``, 25 steps, 200 episodes): the scripted
 :func:`chase` heuristic (pursuers split over the prey and chase, then all chase the last one)
-against random pursuers, at several prey accelerations; its figures are in
-benchmarks/results/tasks.md.
+against random pursuers, at several prey accelerations: it prints their success rates (the
+chase heuristic's on the evaluation games is the reference row of benchmarks/results/tasks.md).
 """
 
 from __future__ import annotations
