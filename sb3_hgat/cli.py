@@ -140,9 +140,17 @@ def cmd_curriculum(args: argparse.Namespace) -> None:
     )
 
 
+def render_extra(command: str) -> ConfigError:
+    """What a user without the optional [render] packages (imageio, pillow, matplotlib) is told."""
+    return ConfigError(f"{command} needs the render extra: pip install 'sb3-hgat[render]'")
+
+
 def cmd_render(args: argparse.Namespace) -> None:
-    import imageio.v2 as imageio
-    from PIL import Image, ImageDraw
+    try:  # the [render] extra: imported here so that the rest of the command line works without it
+        import imageio.v2 as imageio
+        from PIL import Image, ImageDraw
+    except ModuleNotFoundError:
+        raise render_extra("render") from None
 
     model, config = load_for_task(args.model, args.task, args.n_agents, lambda config: make_envs(config, n_envs=1))
     frames: list[np.ndarray] = []
@@ -164,7 +172,12 @@ def cmd_render(args: argparse.Namespace) -> None:
 
 
 def cmd_attention(args: argparse.Namespace) -> None:
-    from sb3_hgat.attention_plot import draw_attention
+    try:  # matplotlib, the [render] extra, which draw_attention imports when it draws
+        import matplotlib  # noqa: F401
+
+        from sb3_hgat.attention_plot import draw_attention
+    except ModuleNotFoundError:
+        raise render_extra("attention") from None
 
     model, config = load_for_task(args.model, args.task, args.n_agents, lambda config: make_envs(config, n_envs=1))
     env, steps = play_episode(model, config, args.seed, lambda env: env.steps >= args.step)

@@ -539,3 +539,35 @@ def test_checkpoints_hold_a_normaliser_and_the_replay_buffer_whole(tmp_path):
     ]  # fmt: skip
     restored = pickle.loads((tmp_path / "model_vecnormalize_60_steps.pkl").read_bytes())
     assert isinstance(restored, GraphVecNormalize) and restored.obs_rms.count == env.obs_rms.count
+
+
+def test_an_error_that_is_no_configuration_error_keeps_its_type_and_traceback(monkeypatch, tmp_path):
+    from sb3_hgat.experiment import load_model
+
+    model = HGATSAC(
+        "MlpPolicy", make_vec_env("navigation", 3, n_envs=1), policy_kwargs=TINY["algorithm"]["policy_kwargs"]
+    )
+    model.save(tmp_path / "model")
+
+    def broken(*args, **kwargs):
+        raise ValueError("a bug inside load")
+
+    monkeypatch.setattr(HGATSAC, "load", broken)
+    with pytest.raises(ValueError, match="a bug inside load") as raised:
+        load_model(str(tmp_path / "model.zip"))
+    assert not isinstance(raised.value, ConfigError)  # a bug is not reported as the user's settings
+
+
+def test_render_without_the_render_extra_says_what_to_install(trained, monkeypatch, capsys):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def without_imageio(name, *args, **kwargs):
+        if name.startswith("imageio"):
+            raise ModuleNotFoundError(f"No module named {name!r}")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", without_imageio)
+    assert main(["render", str(trained / "model.zip")]) == 2
+    assert "render needs the render extra: pip install 'sb3-hgat[render]'" in capsys.readouterr().err
