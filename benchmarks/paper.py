@@ -381,14 +381,12 @@ def table_markdown(
             "| | S% per seed | S% | S% within 0.1 | MEL | seeds | paper S% | paper MEL |",
             "|---|---|---|---|---|---|---|---|",
         ]
-        for label, rows, paper in (
-            ("curriculum, stage N = 5", [d["stages"][0] for d in done], PAPER_TABLE3["stage-5"]),
-            ("curriculum, stage N = 10", [d["stages"][-1] for d in done], PAPER_TABLE3["stage-10"]),
-            ("from scratch N = 10, same budget", scratch, PAPER_TABLE3["scratch"]),
+        for label, rows, runs_of_row, paper in (  # runs_of_row: the run JSONs the row comes from
+            ("curriculum, stage N = 5", [d["stages"][0] for d in done], curricula, PAPER_TABLE3["stage-5"]),
+            ("curriculum, stage N = 10", [d["stages"][-1] for d in done], curricula, PAPER_TABLE3["stage-10"]),
+            ("from scratch N = 10, same budget", scratch, scratch, PAPER_TABLE3["scratch"]),
         ):
-            per_seed = (" / ".join(f"{100 * r['success_rate']:.0f}" for r in rows) or "not run") + legacy(
-                curricula if label.startswith("curriculum") else scratch
-            )
+            per_seed = (" / ".join(f"{100 * r['success_rate']:.0f}" for r in rows) or "not run") + legacy(runs_of_row)
             s = mean_std([100 * r["success_rate"] for r in rows])
             near = mean_std([r.get("within", {}).get("0.1", np.nan) for r in rows], 100)  # n/a: not measured then
             mel = mel_over_runs(rows)

@@ -39,11 +39,13 @@ def read_settings(path: Path) -> dict[str, Any]:
     return data
 
 
-def check_keys(settings: dict[str, Any], where: str) -> None:
-    """Refuse keys that are not run settings (``defaults.yml``'s keys and ``algorithm``)."""
-    unknown = set(settings) - set(DEFAULTS)
+def check_keys(settings: dict[str, Any], where: str, known: dict[str, Any] | None = None) -> None:
+    """Refuse keys that are not run settings (``known``, by default ``defaults.yml``'s keys and
+    ``algorithm``)."""
+    known = DEFAULTS if known is None else known
+    unknown = set(settings) - set(known)
     if unknown:
-        raise ConfigError(f"{where} has unknown settings {sorted(unknown)}; known: {', '.join(DEFAULTS)}")
+        raise ConfigError(f"{where} has unknown settings {sorted(unknown)}; known: {', '.join(known)}")
 
 
 def algorithm_file(algo: str) -> dict[str, Any]:
@@ -63,8 +65,8 @@ def task_defaults(
     team size than the task's own (``own_agents``), at which it was not what learned."""
     if algo not in ALGORITHM_DEFAULTS:
         raise ConfigError(f"algo {algo!r} has no recipe file; known: {', '.join(ALGORITHM_DEFAULTS)}")
-    config = deep_update({**DEFAULTS, "algo": algo, "algorithm": ALGORITHM_DEFAULTS[algo]}, {"task": task})
-    config = deep_update(config, {"n_agents": own_agents or config["n_agents"], **TASK_DEFAULTS.get(task, {})})
+    base = {**DEFAULTS, "algo": algo, "algorithm": ALGORITHM_DEFAULTS[algo], "task": task}
+    config = deep_update(base, {"n_agents": own_agents or DEFAULTS["n_agents"], **TASK_DEFAULTS.get(task, {})})
     own = OWN_RECIPES[algo].get(task, {})
     if own and not shared and n_agents in (None, own_agents):
         config = deep_update(config, own)
@@ -82,9 +84,7 @@ def load_recipes() -> tuple[dict, dict, dict, dict]:
     known = {**defaults, "algorithm": algorithm_defaults[defaults["algo"]]}
     for where, sections in [("tasks", tasks), *files.items()]:
         for task, section in sections.items():
-            unknown = set(section) - set(known)
-            if unknown:
-                raise ConfigError(f"{HYPERPARAMS / where}.yml's {task!r} has unknown settings {sorted(unknown)}")
+            check_keys(section, f"{HYPERPARAMS / where}.yml's {task!r}", known)
     return known, algorithm_defaults, files, tasks
 
 
