@@ -50,6 +50,9 @@ RESULTS = Path(__file__).parent / "results"
 METHODS = ("maddpg", "g2anet", "dgn", "maac", "hgatsac", "sac", "ppo")
 NAMES = {"maddpg": "MADDPG", "g2anet": "G2ANet", "dgn": "DGN", "maac": "MAAC", "hgatsac": "HGATSAC (MAHGAC)"}
 NAMES |= {"sac": "SAC (SB3, shared)", "ppo": "PPO (SB3, shared)"}
+# a maintained library's own algorithms on the same cells (benchmarks.benchmarl_baselines runs them)
+BENCHMARL_METHODS = ("benchmarl_mappo", "benchmarl_masac", "benchmarl_maddpg", "benchmarl_ippo")
+NAMES |= {m: f"{m.removeprefix('benchmarl_').upper()} (BenchMARL)" for m in BENCHMARL_METHODS}
 TABLE_CELLS = {
     1: [("navigation", 3), ("line", 5), ("polygon", 4), ("pursuit", 4)],
     2: [("navigation", 3), ("navigation", 7), ("navigation", 11), ("navigation", 15)],
@@ -518,6 +521,11 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
     return fig
 
 
+def table_methods(runs: dict[str, dict]) -> list[str]:
+    """The tables' rows: every method of the grid, then BenchMARL's where any of its runs finished."""
+    return list(METHODS) + [m for m in BENCHMARL_METHODS if any(name.startswith(f"{m}-") for name in runs)]
+
+
 def table_stem(table: int, budget: str) -> str:
     return f"paper_table{table}" + ("" if budget == "laptop" else f"_{budget}")
 
@@ -567,12 +575,14 @@ def main(argv: list[str] | None = None) -> None:
             for future in futures:
                 print(f"finished {future.result()}", flush=True)
     # --methods, --tasks and --seeds pick what runs; the table is the whole table, every finished run in it
-    seeds = sorted(set(args.seeds) | {run["seed"] for run in finished_runs(args.budget, args.results).values()})
-    text = table_markdown(args.table, list(METHODS), seeds, args.budget, None, args.results)
+    finished = finished_runs(args.budget, args.results)
+    seeds = sorted(set(args.seeds) | {run["seed"] for run in finished.values()})
+    methods = table_methods(finished)
+    text = table_markdown(args.table, methods, seeds, args.budget, None, args.results)
     (args.results / f"{table_stem(args.table, args.budget)}.md").write_text(text)
     import matplotlib.pyplot as plt
 
-    plt.close(plot(args.table, list(METHODS), seeds, args.budget, None, args.results))
+    plt.close(plot(args.table, methods, seeds, args.budget, None, args.results))
     print(text)
 
 

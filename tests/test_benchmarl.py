@@ -1,0 +1,82 @@
+"""BenchMARL's rows: its algorithms see our games unchanged, and our evaluate plays its policies."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+pytest.importorskip("benchmarl", reason='BenchMARL is the optional [bench] extra: pip install -e ".[bench]"')
+
+from tensordict.nn import TensorDictModule  # noqa: E402
+
+from benchmarks import benchmarl_baselines as bench  # noqa: E402
+from sb3_hgat.envs import make_vec_env  # noqa: E402
+
+SMALL = dict(  # BenchMARL's batches cut to a smoke run's few hundred frames
+    on_policy_collected_frames_per_batch=100,
+    on_policy_n_envs_per_worker=2,
+    on_policy_minibatch_size=50,
+    on_policy_n_minibatch_iters=2,
+    off_policy_collected_frames_per_batch=100,
+    off_policy_n_envs_per_worker=2,
+    off_policy_n_optimizer_steps=5,
+    off_policy_train_batch_size=32,
+)
+
+
+@pytest.mark.parametrize("task, n_agents", [("navigation", 3), ("pursuit", 3)])
+def test_benchmarl_sees_the_cells_game_step_for_step(task, n_agents):
+    """torchrl's wrapper over our game gives the observations, rewards and episode end of our
+    VecEnv on the same seed and actions (pursuit: the prey is the scripted opponent in both)."""
+    kwargs = {"action": "force", "success_bonus": 10.0} if task == "navigation" else {"action": "force"}
+    wrapped = bench.benchmarl_task(task, n_agents, kwargs).get_env_fun(1, True, 0, "cpu")()
+    ours = make_vec_env(task, n_agents, n_envs=1, seed=0, **kwargs)
+    assert wrapped.group_map == {bench.GROUP: ours.controlled}
+    td = wrapped.reset(seed=0)  # the seed of our first game: the same start
+    obs = ours.reset()
+    np.testing.assert_allclose(td[bench.GROUP, "observation"].numpy(), obs, rtol=1e-6)
+    rng = np.random.default_rng(0)
+    for step in range(ours.get_attr("max_cycles")[0]):
+        actions = rng.uniform(-1, 1, (n_agents, 2)).astype(np.float32)
+        td[bench.GROUP, "action"] = torch.as_tensor(actions)
+        td = wrapped.step(td)["next"]
+        obs, rewards, dones, _ = ours.step(actions)
+        np.testing.assert_allclose(td[bench.GROUP, "reward"].numpy().ravel(), rewards, rtol=1e-5, atol=1e-6)
+        assert bool(td["done"]) == bool(dones[0]), f"the episode ends at another step ({step + 1})"
+        if not dones[0]:
+            np.testing.assert_allclose(td[bench.GROUP, "observation"].numpy(), obs, rtol=1e-5, atol=1e-6)
+    assert dones.all()
+
+
+def test_predict_gives_each_agent_slot_its_own_action():
+    """A policy that acts with its observation's first two features: predict's rows must come
+    back in our VecEnv's slot order (game * n_agents + agent)."""
+    policy = TensorDictModule(
+        lambda obs: obs[..., :2], in_keys=[(bench.GROUP, "observation")], out_keys=[(bench.GROUP, "action")]
+    )
+    env = make_vec_env("navigation", 3, n_envs=4, seed=0, action="force")
+    rows = env.reset()
+    actions, _ = bench.BenchMARLPolicy(policy, 3, env.action_space).predict(rows)
+    np.testing.assert_array_equal(actions, rows[:, :2])
+    with pytest.raises(ValueError, match="agent slots"):
+        bench.BenchMARLPolicy(policy, 3, env.action_space).predict(rows[:5])
+
+
+def test_a_run_writes_a_cell_the_tables_can_adopt(tmp_path):
+    summary = bench.run("masac", "navigation", 3, 0, "smoke", tmp_path / "results", tmp_path / "runs", SMALL)
+    written = json.loads((tmp_path / "results/paper_runs/smoke/benchmarl_masac-navigation3-seed0.json").read_text())
+    assert written == json.loads(json.dumps(summary))
+    assert written["timesteps"] == 600 and written["n_episodes"] == 4 and written["eval_seed"] == 10_000
+    assert [h["timesteps"] for h in written["history"]] == [300, 600]
+    assert written["provenance"]["versions"]["benchmarl"] != "not installed"
+    assert written["settings"]["benchmarl"]["experiment"]["gamma"] == 0.95  # the cell's discount
+
+
+def test_bad_cells_and_algorithms_are_refused_with_the_fix(tmp_path):
+    with pytest.raises(SystemExit):
+        bench.main(["--cells", "navigation"])
+    with pytest.raises(ValueError, match="not one of BenchMARL's"):
+        bench.algorithm_config("qmix")
+    with pytest.raises(ValueError, match="has no setting 'max_frames'"):
+        bench.experiment_config(100, 0.95, tmp_path, {"max_frames": 1})
