@@ -100,3 +100,13 @@ def test_every_shell_line_runs_at_a_tiny_budget(page, tmp_path):
         env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}  # benchmarks is the checkout's
         result = subprocess.run(command, shell=True, cwd=tmp_path, capture_output=True, text=True, env=env)
         assert result.returncode == 0, f"{page.name}: `{command}` failed:\n{result.stderr[-3000:]}"
+
+
+PYTHON_PAGES = [p for p in PAGES if p.parent.name == "docs" and p.name != "byo-env.md"]  # byo-env: above
+
+
+@pytest.mark.parametrize("page", PYTHON_PAGES, ids=lambda page: str(page.relative_to(ROOT)))
+def test_every_python_block_of_the_docs_runs(page, monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)  # what a block saves stays there
+    for code in re.findall(r"```python\n(.*?)```", page.read_text(), re.S):
+        exec(code, {})
