@@ -468,56 +468,112 @@ def stitched_history(stages: list[dict]) -> list[dict]:
 
 
 def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None, results: Path) -> Any:
-    """S% and return against agent-steps, means over the seeds that finished: a panel per task and
-    a curve per method, each method in one colour in every panel, named in one legend; Table 3's
-    one panel has the curriculum (both stages) and from-scratch. Returns the figure."""
+    """S% and return against agent-steps over the seeds that finished (mean, range shaded): a panel
+    per cell and a curve per method, each method in one colour in every panel, named in one legend,
+    the paper's MAHGAC and the scripted reference as horizontal lines; Table 3's one panel has the
+    curriculum (both stages, the boundary dotted) and from-scratch. Returns the figure."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from benchmarks.plots import draw_references, draw_seeds, robust_ylim, task_title
+    from sb3_hgat.envs.scripted import ceiling
+
     runs = finished_runs(budget, results)
-    panels: dict[str, dict[str, list[list[dict]]]] = {}
+    panels: dict[tuple[str, int], dict[str, list[list[dict]]]] = {}
+    paper_s: dict[tuple[str, int], float | None] = {}
     curricula: list[dict] = []
     if table == 3:
         curricula, scratch = table3_runs(runs, seeds)
-        panels["line N = 10"] = {
+        panels["line", 10] = {
             "curriculum 5 -> 10": [stitched_history(c["curriculum"]["stages"]) for c in curricula],
             "from scratch N = 10": [c["history"] for c in scratch],
         }
+        paper_s["line", 10] = PAPER_TABLE3["stage-10"][0]
     else:
+        paper = PAPER_TABLE1 if table == 1 else PAPER_TABLE2
         for task, n in selected_cells(table, tasks):
-            panels[f"{task} N = {n}"] = {
+            panels[task, n] = {
                 NAMES[algo]: [runs[k]["history"] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
                 for algo in methods
             }
+            figure = paper["hgatsac"][TABLE_CELLS[table].index((task, n))]
+            paper_s[task, n] = figure[0] if isinstance(figure, tuple) else figure
     labels = list(dict.fromkeys(label for curves_by_label in panels.values() for label in curves_by_label))
     colours = {label: f"C{i}" for i, label in enumerate(labels)}
-    fig, axes = plt.subplots(2, len(panels), figsize=(3.4 * max(len(panels), 1.5), 5.5), squeeze=False)
-    for column, (title, curves_by_label) in enumerate(panels.items()):
+    fig, axes = plt.subplots(2, len(panels), figsize=(3.4 * max(len(panels), 1.5), 5.8), squeeze=False)
+    for column, ((task, n), curves_by_label) in enumerate(panels.items()):
+        returns = []
         for label, curves in curves_by_label.items():
-            curves = [c for c in curves if c]
-            if not curves:
-                continue
-            length = min(len(c) for c in curves)
-            steps = [h["timesteps"] / 1e6 for h in curves[0][:length]]
-            for row, key, scale in ((0, "success_rate", 100), (1, "mean_return", 1)):
-                values = np.mean([[scale * h[key] for h in c[:length]] for c in curves], axis=0)
-                axes[row, column].plot(steps, values, label=label, color=colours[label])
+            draw_seeds(axes[0, column], curves, "success_rate", 100, colours[label], label)
+            returns.append(draw_seeds(axes[1, column], curves, "mean_return", 1, colours[label], label))
+        robust_ylim(axes[1, column], returns)
+        reference = 100 * ceiling(task, n, episodes=100)["success_rate"]
+        draw_references(axes[0, column], paper_s[task, n], reference)
         if table == 3 and curricula:  # where the team grows
             for row in (0, 1):
                 axes[row, column].axvline(curricula[0]["curriculum"]["stages"][0]["timesteps"] / 1e6, ls=":", c="grey")
-        axes[0, column].set_title(title)
+        axes[0, column].set_ylim(-2, 102)
+        axes[0, column].set_title(task_title(task, n), fontsize=9)
         axes[1, column].set_xlabel("agent-steps (M)")
-    axes[0, 0].set_ylabel("S% (mean over seeds)")
+    axes[0, 0].set_ylabel("S% (mean over seeds, range shaded)")
     axes[1, 0].set_ylabel("mean return")
-    drawn = {label: line for ax in axes[0] for line in ax.get_lines() if (label := line.get_label()) in colours}
+    drawn = {
+        line.get_label(): line for ax in axes[0] for line in ax.get_lines() if not line.get_label().startswith("_")
+    }
     fig.tight_layout()
-    if drawn:  # one legend for every panel, in the methods' order, below them
-        order = [label for label in labels if label in drawn]
-        fig.legend([drawn[label] for label in order], order, loc="lower center", ncol=len(order), fontsize=7)
-        fig.subplots_adjust(bottom=0.16)
+    if drawn:  # one legend for every panel, in the methods' order, then the markers, below them
+        order = [label for label in labels if label in drawn] + [k for k in drawn if k not in colours]
+        fig.legend([drawn[label] for label in order], order, loc="lower center", ncol=min(len(order), 5), fontsize=7)
+        fig.subplots_adjust(bottom=0.13 + 0.035 * ((len(order) - 1) // 5))
     fig.savefig(results / f"{table_stem(table, budget)}.png", dpi=110)
+    return fig
+
+
+def glance(methods: list[str], budget: str, results: Path) -> Any:
+    """Table 1 at a glance, for the README: a panel per cell, a row per method, each seed's S% a
+    dot, the paper's figure for the method a cross, the scripted reference a dotted line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from benchmarks.plots import REFERENCE_STYLE, task_title
+    from sb3_hgat.envs.scripted import ceiling
+
+    runs = finished_runs(budget, results)
+    cells = TABLE_CELLS[1]
+    fig, axes = plt.subplots(1, len(cells), figsize=(10, 0.34 * len(methods) + 1.4), sharey=True, squeeze=False)
+    for column, (ax, (task, n)) in enumerate(zip(axes[0], cells)):
+        for row, algo in enumerate(methods):
+            cell = (algo, task, n)
+            found = sorted(
+                (r for r in runs.values() if (r.get("algo"), r.get("task"), r.get("n_agents")) == cell),
+                key=lambda r: r["seed"],
+            )
+            found = [r for r in found if has_provenance(r)] or found
+            values = [100 * r["success_rate"] for r in found]
+            ax.scatter(values, [row] * len(values), s=14, color="C0", alpha=0.8, zorder=3)
+            if values:
+                ax.plot([np.mean(values)] * 2, [row - 0.3, row + 0.3], color="C0", lw=1.5)
+            figure = PAPER_TABLE1.get(algo)
+            if figure is not None:
+                ax.scatter([figure[column][0]], [row], marker="x", color="black", s=22, zorder=4)
+        ax.axvline(100 * ceiling(task, n, episodes=100)["success_rate"], **REFERENCE_STYLE)
+        ax.set_xlim(-4, 104)
+        ax.set_title(task_title(task, n), fontsize=8)
+        ax.set_xlabel("S% (100 held-out games)", fontsize=8)
+        ax.grid(axis="x", alpha=0.3)
+    axes[0, 0].set_yticks(range(len(methods)), [NAMES[m] for m in methods], fontsize=8)
+    axes[0, 0].invert_yaxis()
+    fig.suptitle(
+        f"Table 1 ({budget} budget): dots, each seed; bar, their mean; x, the paper's figure;"
+        " dotted, the scripted reference",
+        fontsize=8,
+    )
+    fig.tight_layout()
+    fig.savefig(results / f"paper_glance{'' if budget == 'laptop' else '_' + budget}.png", dpi=100)
     return fig
 
 
@@ -583,6 +639,8 @@ def main(argv: list[str] | None = None) -> None:
     import matplotlib.pyplot as plt
 
     plt.close(plot(args.table, methods, seeds, args.budget, None, args.results))
+    if args.table == 1:
+        plt.close(glance(methods, args.budget, args.results))
     print(text)
 
 

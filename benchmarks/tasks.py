@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -91,33 +92,60 @@ def row(summary: dict, ceiling: dict, name: str) -> tuple[str, tuple[bool, bool]
     return "| " + " | ".join(cells) + " |", met
 
 
-def plot(names: list[str], summaries: list[dict], path: Path) -> None:
-    """S% and return against agent-steps, a panel per summary, titled by its name (a task has several)."""
+# today's recipe of each task, the runs tasks.png shows (tasks.md also has the settings they replaced)
+RECIPES = {
+    ("navigation", 3): "main_job_navigation3",
+    ("navigation", 7): "main_job_navigation7_3m",
+    ("line", 5): "half_updates_4m_line5",
+    ("polygon", 4): "half_updates_polygon4",
+    ("pursuit", 4): "main_job_pursuit4_2m",
+}
+
+
+def plot(summaries: dict[str, dict], ceilings: dict[str, dict], path: Path) -> Any:
+    """One row per task (today's recipe): S% and return against agent-steps, each seed a thin line,
+    their mean bold, the paper's S% and the scripted reference as horizontal lines."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, len(summaries), figsize=(3.2 * len(summaries), 5.5), squeeze=False)
-    for column, (name, summary) in enumerate(zip(names, summaries)):
-        for run in summary["runs"]:
-            steps = [h["timesteps"] / 1e6 for h in run["history"]]
-            axes[0, column].plot(steps, [100 * h["success_rate"] for h in run["history"]], label=f"seed {run['seed']}")
-            axes[1, column].plot(steps, [h["mean_return"] for h in run["history"]])
-        axes[0, column].set_title(f"{summary['task']} N = {summary['n_agents']}\n{name}", fontsize=8)
-        axes[0, column].legend(fontsize=6)
-        axes[0, column].set_ylim(-2, 102)
-        axes[1, column].set_xlabel("agent-steps (M)")
-    axes[0, 0].set_ylabel("S% (100 held-out games)")
-    axes[1, 0].set_ylabel("mean return")
+    from benchmarks.plots import draw_references, draw_seeds, task_title
+
+    rows = [(key, name) for key, name in RECIPES.items() if name in summaries]
+    fig, axes = plt.subplots(len(rows), 2, figsize=(9, 2.2 * len(rows)), squeeze=False)
+    for row_axes, ((task, n), name) in zip(axes, rows):
+        summary, ceiling = summaries[name], ceilings[name]
+        histories = [run["history"] for run in summary["runs"]]
+        for ax, key, scale in ((row_axes[0], "success_rate", 100), (row_axes[1], "mean_return", 1)):
+            for history in histories:
+                steps = [h["timesteps"] / 1e6 for h in history]
+                ax.plot(steps, [scale * h[key] for h in history], color="C0", lw=0.5, alpha=0.5)
+            draw_seeds(ax, histories, key, scale, "C0", "HGATSAC: mean over seeds, range shaded, thin: each seed")
+        paper_s = PAPER.get((task, n), (None, None))[0]
+        draw_references(row_axes[0], paper_s, 100 * ceiling["success_rate"])
+        row_axes[0].set_ylim(-2, 102)
+        row_axes[0].set_ylabel("S% (100 games)")
+        row_axes[1].set_ylabel("return")
+        budget = f"{summary['timesteps'] / 1e6:.2g}M agent-steps"
+        row_axes[0].set_title(f"{task_title(task, n)}: success ({len(histories)} seeds, {budget})", fontsize=9)
+        row_axes[1].set_title(f"{task_title(task, n)}: return", fontsize=9)
+    for ax in axes[-1]:
+        ax.set_xlabel("agent-steps (M)")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8)
+    fig.subplots_adjust(bottom=0.9 / (2.2 * len(rows)) + 0.02)
+    fig.savefig(path, dpi=100)
+    return fig
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--names", nargs="+", default=TABLE, help="summaries to tabulate (default: tasks.md's)")
     args = parser.parse_args(argv)
+    import matplotlib.pyplot as plt
+
     from sb3_hgat.envs.scripted import ceiling
 
     names = args.names
@@ -163,14 +191,19 @@ def main(argv: list[str] | None = None) -> None:
         "| MEL | return | ceiling S% | paper S% | target met? | budget (agent-steps) | minutes per run |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    tops = {}
     for name, summary in zip(names, summaries):
         env_kwargs = summary["runs"][0].get("env_kwargs", {})
-        top = ceiling(summary["task"], summary["n_agents"], episodes=100, **env_kwargs)
+        top = tops[name] = ceiling(summary["task"], summary["n_agents"], episodes=100, **env_kwargs)
         line, _ = row(summary, top, name)
         lines.append(line)
     lines += ["", "Commands: " + "; ".join(f"`{s['command']}`" for s in summaries), ""]
+    shown = [name for name in RECIPES.values() if name in names]  # the figure: today's recipes among them
+    lines += ["`tasks.png`: today's recipe of each task (" + ", ".join(shown) + ").", ""]
     (RESULTS / "tasks.md").write_text("\n".join(lines))
-    plot(names, summaries, RESULTS / "tasks.png")
+    by_name = dict(zip(names, summaries))
+    if shown:
+        plt.close(plot({name: by_name[name] for name in shown}, tops, RESULTS / "tasks.png"))
     print("\n".join(lines))
 
 

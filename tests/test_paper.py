@@ -6,7 +6,7 @@ import pytest
 from conftest import killed_at_evaluation
 
 from benchmarks.attempts import cpu_model
-from benchmarks.paper import main
+from benchmarks.paper import PAPER_TABLE1, main
 from sb3_hgat.provenance import provenance
 
 
@@ -351,7 +351,31 @@ def test_each_method_has_one_colour_in_every_panel_and_the_legend_names_it(tmp_p
     for axis in figure.axes:
         for line in axis.get_lines():
             colours.setdefault(line.get_label(), set()).add(line.get_color())
-    assert set(colours) == {"MADDPG", "HGATSAC (MAHGAC)"}
+    markers = {"paper's MAHGAC", "scripted reference"}
+    assert set(colours) == {"MADDPG", "HGATSAC (MAHGAC)"} | markers
     assert all(len(c) == 1 for c in colours.values()) and colours["MADDPG"] != colours["HGATSAC (MAHGAC)"]
-    assert [t.get_text() for t in figure.legends[0].get_texts()] == ["MADDPG", "HGATSAC (MAHGAC)"]
+    legend = [t.get_text() for t in figure.legends[0].get_texts()]
+    assert legend[:2] == ["MADDPG", "HGATSAC (MAHGAC)"] and set(legend[2:]) == markers
+    paper_lines = [line for line in figure.axes[0].get_lines() if line.get_label() == "paper's MAHGAC"]
+    assert [line.get_ydata()[0] for line in paper_lines] == [PAPER_TABLE1["hgatsac"][0][0]]  # navigation 3's
+    plt.close(figure)
+
+
+def test_the_glance_figure_has_a_dot_per_seed_and_the_papers_figure(tmp_path):
+    import matplotlib.pyplot as plt
+
+    from benchmarks.paper import glance
+
+    folder = tmp_path / "paper_runs" / "laptop"
+    folder.mkdir(parents=True)
+    for seed, success in enumerate((0.5, 0.7)):
+        run = {"seed": seed, "algo": "maac", "task": "line", "n_agents": 5, "success_rate": success}
+        (folder / f"maac-line5-seed{seed}.json").write_text(json.dumps(run))
+    figure = glance(["maac", "hgatsac"], "laptop", tmp_path)
+    line_panel = figure.axes[1]
+    dots = [c for c in line_panel.collections if len(c.get_offsets()) == 2]
+    assert [tuple(xy) for xy in dots[0].get_offsets()] == [(50.0, 0.0), (70.0, 0.0)]
+    crosses = [tuple(c.get_offsets()[0]) for c in line_panel.collections if len(c.get_offsets()) == 1]
+    assert (PAPER_TABLE1["maac"][1][0], 0.0) in crosses and (PAPER_TABLE1["hgatsac"][1][0], 1.0) in crosses
+    assert (tmp_path / "paper_glance.png").is_file()
     plt.close(figure)

@@ -1,0 +1,56 @@
+"""The pieces every results figure draws the same way: learning curves over seeds with their
+spread shaded, and the paper's figure and the scripted reference as horizontal markers."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+TASK_TITLES = {
+    "navigation": "Cooperative navigation",
+    "line": "Line formation",
+    "polygon": "Regular polygon formation",
+    "pursuit": "Confronting pursuit",
+}
+PAPER_STYLE = {"ls": "--", "c": "black", "lw": 1}
+REFERENCE_STYLE = {"ls": ":", "c": "grey", "lw": 1.2}
+
+
+def task_title(task: str, n_agents: int) -> str:
+    return f"{TASK_TITLES.get(task, task)}, {n_agents} agents"
+
+
+def draw_seeds(
+    ax: Any, histories: list[list[dict]], key: str, scale: float, colour: str, label: str
+) -> np.ndarray | None:
+    """The mean over seeds of ``key`` against agent-steps (M), with the seeds' range shaded; the
+    curves are cut to the shortest seed's evaluations. Returns the mean (None where no seed has any)."""
+    histories = [h for h in histories if h]
+    if not histories:
+        return None
+    length = min(len(h) for h in histories)
+    steps = np.array([point["timesteps"] / 1e6 for point in histories[0][:length]])
+    values = np.array([[scale * point[key] for point in h[:length]] for h in histories])
+    ax.plot(steps, values.mean(0), color=colour, label=label, lw=1.4)
+    if len(histories) > 1:
+        ax.fill_between(steps, values.min(0), values.max(0), color=colour, alpha=0.18, lw=0)
+    return values.mean(0)
+
+
+def robust_ylim(ax: Any, curves: list[np.ndarray]) -> None:
+    """Y limits that keep the curves' last 95 % in view: one method's first evaluations far below
+    the rest (MADDPG's returns at 15 agents) would flatten every other curve."""
+    values = np.concatenate([c for c in curves if c is not None and c.size]) if curves else np.array([])
+    if values.size:
+        low, high = np.percentile(values, 5), values.max()
+        margin = 0.1 * (high - low) or 1.0
+        ax.set_ylim(low - margin, high + margin)
+
+
+def draw_references(ax: Any, paper: float | None, reference: float | None) -> None:
+    """The paper's figure (dashed) and the scripted reference (dotted) as horizontal lines."""
+    if paper is not None:
+        ax.axhline(paper, **PAPER_STYLE, label="paper's MAHGAC")
+    if reference is not None:
+        ax.axhline(reference, **REFERENCE_STYLE, label="scripted reference")
