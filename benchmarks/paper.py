@@ -577,6 +577,80 @@ def glance(methods: list[str], budget: str, results: Path) -> Any:
     return fig
 
 
+def short_name(algo: str) -> str:
+    """A method's name in a table cell: "SAC", "MAPPO (BenchMARL)"."""
+    return NAMES[algo] if algo in BENCHMARL_METHODS else NAMES[algo].split(" (")[0]
+
+
+def steps(timesteps: int) -> str:
+    return f"{timesteps / 1e6:g}M" if timesteps >= 1_000_000 else f"{timesteps / 1e3:g}k"
+
+
+def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
+    """The README's results at a glance, from the run JSONs: per Table 1 cell HGATSAC's S%, the
+    best other method's (a maintained library's included), the paper's MAHGAC and the scripted
+    reference; the curriculum row from Table 3; then what the committed runs cost. The README
+    holds these lines as they are here (a test checks it)."""
+    from sb3_hgat.envs.scripted import ceiling
+
+    runs = finished_runs(budget, results)
+    seeds = sorted({run["seed"] for run in runs.values()} | {0, 1, 2})
+
+    def few(found: list[dict]) -> str:
+        return f" [{len(found)} of {len(seeds)} seeds]" if len(found) < len(seeds) else ""
+
+    def s_percent(found: list[dict], label: str = "") -> str:
+        if not found:
+            return "not run"
+        return f"{mean_std([100 * r['success_rate'] for r in found])}{label}{legacy(found)}{few(found)}"
+
+    lines = [
+        "| task, N | HGATSAC | best baseline | paper's MAHGAC | scripted reference | agent-steps |",
+        "|---|---|---|---|---|---|",
+    ]
+    for column, (task, n) in enumerate(TABLE_CELLS[1]):
+        cells = {algo: cell_runs(runs, algo, task, n, seeds) for algo in table_methods(runs)}
+        others = {
+            a: np.mean([r["success_rate"] for r in found]) for a, found in cells.items() if found and a != "hgatsac"
+        }
+        baseline = "not run"
+        if others:
+            leaders = [algo for algo, value in others.items() if value == max(others.values())]
+            named = "all" if len(leaders) == len(others) > 1 else ", ".join(map(short_name, leaders))
+            baseline = s_percent(cells[leaders[0]], f" ({named})")
+        ours = cells["hgatsac"]
+        budget_of_cell = steps(cell_config("hgatsac", task, n, 0, budget)["timesteps"])
+        reference = 100 * ceiling(task, n, episodes=100)["success_rate"]
+        lines.append(
+            f"| {task}, {n} | {s_percent(ours)} | {baseline} | {PAPER_TABLE1['hgatsac'][column][0]:.1f}"
+            f" | {reference:.1f} | {budget_of_cell} |"
+        )
+    curricula, _ = table3_runs(runs, seeds)
+    if curricula:
+        last = [c["curriculum"]["stages"][-1] for c in curricula]
+        first = then = steps(curriculum_stage_config(0, budget)["timesteps"])  # half the N = 10 budget each
+        lines.append(
+            f"| line, 5 → 10 (curriculum) | {mean_std([100 * r['success_rate'] for r in last])}{legacy(curricula)}"
+            f" | – | {PAPER_TABLE3['stage-10'][0]:.1f} | {100 * ceiling('line', 10, episodes=100)['success_rate']:.1f}"
+            f" | {first} + {then} |"
+        )
+    costs = []
+    for table in (1, 2, 3):
+        if table == 3:
+            counted = sum(table3_runs(runs, seeds), [])
+        else:
+            methods = table_methods(runs)
+            counted = [r for task, n in TABLE_CELLS[table] for a in methods for r in cell_runs(runs, a, task, n, seeds)]
+        costs.append((sum(r["minutes"] for r in counted) / 60, len(counted)))
+    (h1, n1), (h2, n2), (h3, n3) = costs
+    lines += [
+        "",
+        f"At the `{budget}` budget the committed runs took {h1:.0f} core-hours for Table 1 ({n1} runs), {h2:.0f} for",
+        f"Table 2 ({n2}) and {h3:.0f} for Table 3 ({n3}), one torch thread a run on 2-core CPUs.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
 def table_methods(runs: dict[str, dict]) -> list[str]:
     """The tables' rows: every method of the grid, then BenchMARL's where any of its runs finished."""
     return list(METHODS) + [m for m in BENCHMARL_METHODS if any(name.startswith(f"{m}-") for name in runs)]
@@ -641,6 +715,10 @@ def main(argv: list[str] | None = None) -> None:
     plt.close(plot(args.table, methods, seeds, args.budget, None, args.results))
     if args.table == 1:
         plt.close(glance(methods, args.budget, args.results))
+    if args.budget == "laptop":
+        heading = "# Results at a glance (laptop budget; the README's table)\n\n"
+        command = "\nRebuilt by `python -m benchmarks.paper --table 1 --aggregate-only` from `paper_runs/laptop/`.\n"
+        (args.results / "paper_glance.md").write_text(heading + glance_markdown(args.budget, args.results) + command)
     print(text)
 
 

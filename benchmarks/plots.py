@@ -41,8 +41,9 @@ def draw_seeds(
 def robust_ylim(ax: Any, curves: list[np.ndarray]) -> None:
     """Y limits that keep the curves' last 95 % in view: one method's first evaluations far below
     the rest (MADDPG's returns at 15 agents) would flatten every other curve."""
-    values = np.concatenate([c for c in curves if c is not None and c.size]) if curves else np.array([])
-    if values.size:
+    drawn = [c for c in curves if c is not None and c.size]
+    if drawn:  # a panel with no finished run yet keeps matplotlib's limits
+        values = np.concatenate(drawn)
         low, high = np.percentile(values, 5), values.max()
         margin = 0.1 * (high - low) or 1.0
         ax.set_ylim(low - margin, high + margin)
