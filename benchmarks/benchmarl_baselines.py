@@ -16,6 +16,14 @@ actor and critic), except what the cell fixes: the budget (the cell's agent-step
 team frames), the episode length (the env's), the discount (the shared settings' 0.95: pursuit's
 shaping is defined with it), the CPU, and no logger, video or BenchMARL evaluation (our
 evaluations every ``eval_freq`` agent-steps on the evaluation games give the learning curve).
+
+A run killed mid-way (a session's end) goes on from its last checkpoint when it is started again.
+BenchMARL checkpoints (the last two kept) hold the models, our learning curve and the kept
+wall-clock; an off-policy run's (MASAC, MADDPG) also the filled part of its replay buffer, which
+it needs to go on as it was (BenchMARL's own buffer record is its whole preallocated storage,
+1.8 GB at pursuit 4), so those checkpoint every ``OFF_POLICY_CHECKPOINT_EVERY`` iterations
+(about 1.8 kB a frame at pursuit 4), an on-policy run every iteration. A finished run keeps its
+final policy (``policy.pt``) and drops the checkpoints.
 """
 
 from __future__ import annotations
@@ -23,7 +31,9 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import pickle
 import re
+import shutil
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -53,6 +63,7 @@ from sb3_hgat.settings import EVAL_SEED, make_eval_envs
 
 PREFIX = "benchmarl_"  # a BenchMARL row's method name in the tables: benchmarl_mappo, ...
 ALGORITHMS = tuple(m.removeprefix(PREFIX) for m in BENCHMARL_METHODS)
+OFF_POLICY_CHECKPOINT_EVERY = 5  # iterations (6000 frames each by default) between checkpoints with a buffer
 GROUP = "team"  # the one group of controlled agents (BenchMARL shares the policy within a group)
 PACKAGES = ("benchmarl", "torchrl", "tensordict")
 
@@ -193,7 +204,9 @@ def experiment_config(frames: int, gamma: float, out: Path, overrides: dict[str,
         evaluation=False,
         create_json=False,
         checkpoint_at_end=False,
-        exclude_buffer_from_checkpoint=True,
+        checkpoint_interval=0,  # set by checkpointed() unless overridden
+        keep_checkpoints_num=2,  # the one before the newest, should a kill cut the newest short
+        exclude_buffer_from_checkpoint=True,  # the filled part goes in instead (Evaluations)
         save_folder=str(out),
     )
     for key, value in {**fixed, **(overrides or {})}.items():
@@ -203,16 +216,54 @@ def experiment_config(frames: int, gamma: float, out: Path, overrides: dict[str,
     return config
 
 
+def checkpointed(config: Any, on_policy: bool) -> Any:
+    """``config`` with its checkpoints' interval (see the module's docstring) unless it sets one."""
+    if config.checkpoint_interval == 0:
+        every = 1 if on_policy else OFF_POLICY_CHECKPOINT_EVERY
+        config.checkpoint_interval = every * config.collected_frames_per_batch(on_policy)
+    return config
+
+
+def checkpoints(out: Path) -> list[Path]:
+    """A run folder's BenchMARL checkpoints, newest first."""
+    found = out.glob("*/checkpoints/checkpoint_*.pt")
+    return sorted(found, key=lambda path: int(path.stem.removeprefix("checkpoint_")), reverse=True)
+
+
 class Evaluations(Callback):
     """Our evaluation every ``eval_freq`` agent-steps on the evaluation games: the learning curve."""
+
+    KEY = "sb3_hgat_evaluations"  # its part of a BenchMARL checkpoint
 
     def __init__(self, env: Any, n_agents: int, eval_freq: int, episodes: int, history: list, label: str) -> None:
         super().__init__()
         self.env, self.n_agents, self.eval_freq, self.episodes = env, n_agents, eval_freq, episodes
         self.history, self.label = history, label
+        self.kept_seconds, self.started = 0.0, time.perf_counter()
 
     def __getstate__(self) -> dict[str, Any]:  # BenchMARL pickles its callbacks; the games stay out
         return {k: v for k, v in self.__dict__.items() if k not in ("env", "experiment")}
+
+    def seconds(self) -> float:
+        """The run's wall-clock up to now: this attempt's and, where it resumed, the kept part of those before."""
+        return self.kept_seconds + time.perf_counter() - self.started
+
+    def on_state_dict(self, state_dict: dict[str, Any]) -> None:
+        buffers = {}
+        if not self.experiment.on_policy:  # what the replay buffers hold so far, in the order written
+            # as plain tensors: BenchMARL loads checkpoints with torch.load's weights_only
+            buffers = {g: b.storage[: len(b)].to_dict() for g, b in self.experiment.replay_buffers.items() if len(b)}
+        state_dict[self.KEY] = {"history": list(self.history), "seconds": self.seconds(), "buffers": buffers}
+
+    def on_load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        kept = state_dict.get(self.KEY)
+        if kept is None:
+            raise ValueError("the checkpoint holds no learning curve: it is not one of this script's runs")
+        self.history[:] = kept["history"]
+        self.kept_seconds, self.started = kept["seconds"], time.perf_counter()
+        for group, data in kept["buffers"].items():
+            filled = len(next(iter(TensorDict(data).values(include_nested=True, leaves_only=True))))
+            self.experiment.replay_buffers[group].extend(TensorDict(data, batch_size=[filled]))
 
     def on_train_end(self, training_td: Any, group: str) -> None:
         steps = self.experiment.total_frames * self.n_agents
@@ -239,10 +290,13 @@ def run(
     results: Path = RESULTS,
     runs: Path = Path("runs"),
     overrides: dict[str, Any] | None = None,
+    callbacks: list[Any] | None = None,
 ) -> dict[str, Any]:
-    """Train BenchMARL's ``algo`` on the cell, evaluate it as every other row is, write its JSON.
+    """Train BenchMARL's ``algo`` on the cell, evaluate it as every other row is, write its JSON;
+    a run folder with checkpoints goes on from the newest one that loads.
 
-    ``overrides`` change BenchMARL's experiment settings (the smoke test's small batches)."""
+    ``overrides`` change BenchMARL's experiment settings (the smoke test's small batches);
+    ``callbacks`` are BenchMARL callbacks added to the run's own."""
     torch.set_num_threads(1)
     cell = cell_config("sac", task, n_agents, seed, budget)  # the cell's task, env, budget and evaluation
     frames = cell["timesteps"] // n_agents
@@ -251,20 +305,33 @@ def run(
     eval_env = make_eval_envs(cell, cell["eval_episodes"])
     bm_task = benchmarl_task(task, n_agents, cell["env_kwargs"])
     history: list[dict[str, Any]] = []
-
-    config = experiment_config(frames, cell["algorithm"]["gamma"], out, overrides)
-    experiment = Experiment(
-        task=bm_task,
-        algorithm_config=algorithm_config(algo),
-        model_config=MlpConfig.get_from_yaml(),
-        critic_model_config=MlpConfig.get_from_yaml(),
-        seed=seed,
-        config=config,
-        callbacks=[Evaluations(eval_env, n_agents, cell["eval_freq"], cell["eval_episodes"], history, out.name)],
-    )
-    start = time.perf_counter()
+    evaluations = Evaluations(eval_env, n_agents, cell["eval_freq"], cell["eval_episodes"], history, out.name)
+    algorithm = algorithm_config(algo)
+    config = checkpointed(experiment_config(frames, cell["algorithm"]["gamma"], out, overrides), algorithm.on_policy())
+    experiment, resumed_from = None, None
+    for checkpoint in [*checkpoints(out), None]:  # the newest that loads; None: from the start
+        config.restore_file = None if checkpoint is None else str(checkpoint)
+        try:
+            experiment = Experiment(
+                task=bm_task,
+                algorithm_config=algorithm,
+                model_config=MlpConfig.get_from_yaml(),
+                critic_model_config=MlpConfig.get_from_yaml(),
+                seed=seed,
+                config=config,
+                callbacks=[evaluations, *(callbacks or [])],
+            )
+        except (RuntimeError, EOFError, pickle.UnpicklingError) as error:  # cut short by a kill mid-write
+            print(f"{out.name}: {checkpoint} does not load ({error}); trying the one before", flush=True)
+            continue
+        resumed_from = checkpoint
+        break
+    assert experiment is not None
+    if resumed_from is not None:
+        print(f"{out.name}: going on from {resumed_from.name} ({experiment.total_frames} frames)", flush=True)
     experiment.run()
-    seconds = time.perf_counter() - start
+    seconds = evaluations.seconds()
+    torch.save(experiment.policy.state_dict(), out / "policy.pt")
     eval_env.seed(EVAL_SEED)
     result = evaluate(
         BenchMARLPolicy(experiment.policy, n_agents, eval_env.action_space), eval_env, cell["eval_episodes"]
@@ -283,6 +350,7 @@ def run(
         "algo": PREFIX + algo,
         "timesteps": int(experiment.total_frames * n_agents),
         "train_seconds": round(seconds, 1),
+        "resumed_from_frames": None if resumed_from is None else int(resumed_from.stem.removeprefix("checkpoint_")),
         "eval_seed": EVAL_SEED,
         "history": history,
         "seed": seed,
@@ -295,6 +363,8 @@ def run(
     path = results / "paper_runs" / budget / f"{run_name(algo, task, n_agents, seed)}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(summary, indent=2))
+    for folder in {checkpoint.parents[1] for checkpoint in checkpoints(out)}:  # done: the JSON and policy.pt stay
+        shutil.rmtree(folder)
     return summary
 
 

@@ -8,6 +8,7 @@ import torch
 
 pytest.importorskip("benchmarl", reason='BenchMARL is the optional [bench] extra: pip install -e ".[bench]"')
 
+from benchmarl.experiment.callback import Callback  # noqa: E402
 from tensordict.nn import TensorDictModule  # noqa: E402
 
 from benchmarks import benchmarl_baselines as bench  # noqa: E402
@@ -80,3 +81,59 @@ def test_bad_cells_and_algorithms_are_refused_with_the_fix(tmp_path):
         bench.algorithm_config("qmix")
     with pytest.raises(ValueError, match="has no setting 'max_frames'"):
         bench.experiment_config(100, 0.95, tmp_path, {"max_frames": 1})
+
+
+class Killed(Exception):
+    """What a session's end does to a run, in a test."""
+
+
+class KillAtIteration(Callback):
+    """A BenchMARL callback that kills the run when its ``iteration``-th collection comes in."""
+
+    def __init__(self, iteration: int) -> None:
+        super().__init__()
+        self.iteration = iteration
+
+    def __getstate__(self):  # BenchMARL pickles its callbacks, the experiment left out
+        return {"iteration": self.iteration}
+
+    def on_batch_collected(self, batch):
+        if self.experiment.n_iters_performed == self.iteration:
+            raise Killed
+
+
+class BufferAtStart(Callback):
+    """Records how much the replay buffer holds when a run's first batch after its start comes in."""
+
+    seen: list[int] = []
+
+    def on_batch_collected(self, batch):
+        self.seen.append(len(self.experiment.replay_buffers[bench.GROUP]))
+
+    def __getstate__(self):
+        return {}
+
+
+@pytest.mark.parametrize("algo", ["masac", "mappo"])
+def test_a_killed_run_goes_on_from_its_last_checkpoint(algo, tmp_path):
+    """Killed in its second iteration, the run starts again from the first one's checkpoint (a
+    newest one cut short by the kill is skipped), keeps the evaluation made before the kill, and
+    finishes with the budget and curve of a run never stopped; the checkpoints go when it is done."""
+    results, runs = tmp_path / "results", tmp_path / "runs"
+    every_iteration = dict(SMALL, checkpoint_interval=100)  # off-policy runs checkpoint every 5 by default
+    with pytest.raises(Killed):
+        bench.run(algo, "navigation", 3, 0, "smoke", results, runs, every_iteration, callbacks=[KillAtIteration(1)])
+    folder = runs / "benchmarl/smoke/" / bench.run_name(algo, "navigation", 3, 0)
+    (saved,) = bench.checkpoints(folder)
+    assert saved.name == "checkpoint_100.pt"
+    torn = saved.with_name("checkpoint_200.pt")
+    torn.write_bytes(saved.read_bytes()[:1000])  # a newer checkpoint the kill cut short
+    filled = torch.load(saved, weights_only=False)[bench.Evaluations.KEY]["buffers"]
+    assert {k: len(v["done"]) for k, v in filled.items()} == ({} if algo == "mappo" else {bench.GROUP: 100})
+    BufferAtStart.seen.clear()
+    summary = bench.run(algo, "navigation", 3, 0, "smoke", results, runs, every_iteration, callbacks=[BufferAtStart()])
+    if algo == "masac":  # the resumed run samples from what the first attempt collected
+        assert BufferAtStart.seen[0] == 100
+    assert summary["resumed_from_frames"] == 100 and summary["timesteps"] == 600
+    assert [h["timesteps"] for h in summary["history"]] == [300, 600]
+    assert bench.checkpoints(folder) == [] and (folder / "policy.pt").is_file()
