@@ -20,10 +20,10 @@ evaluations every ``eval_freq`` agent-steps on the evaluation games give the lea
 A run killed mid-way (a session's end) goes on from its last checkpoint when it is started again.
 BenchMARL checkpoints (the last two kept) hold the models, our learning curve and the kept
 wall-clock; an off-policy run's (MASAC, MADDPG) also the filled part of its replay buffer, which
-it needs to go on as it was (BenchMARL's own buffer record is its whole preallocated storage,
-1.8 GB at pursuit 4), so those checkpoint every ``OFF_POLICY_CHECKPOINT_EVERY`` iterations
-(about 1.8 kB a frame at pursuit 4), an on-policy run every iteration. A finished run keeps its
-final policy (``policy.pt``) and drops the checkpoints.
+it needs to go on as it was (BenchMARL's own buffer record is its whole preallocated storage, a
+million frames whatever the run has collected), so those checkpoint every
+``OFF_POLICY_CHECKPOINT_EVERY`` iterations, an on-policy run every iteration. A finished run
+keeps its final policy (``policy.pt``) and drops the checkpoints.
 """
 
 from __future__ import annotations

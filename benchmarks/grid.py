@@ -14,10 +14,16 @@ shared (one host, or a shared file system; elsewhere it starts over). ``collect`
 finished trial's result as the run JSON that ``benchmarks.paper --aggregate-only`` reads.
 
 Storage: a journal file (``*.log``) for processes on one host, ``postgresql://...`` across machines
-(the ``[postgres]`` extra). Why Optuna's storages and not Ray: they are already a dependency, a
-study is a durable queue with atomic hand-out, and a run is an hour-long process, so nothing is
-gained from Ray's scheduling of many small tasks, while Ray would need a head node up for the whole
-grid (a session's end would lose it); Ray was not installed and measured here.
+(the ``[postgres]`` extra).
+
+Why Optuna's storages and not Ray (``python -m benchmarks.engines``, ``benchmarks/results/engines.md``):
+on the same smoke grid both finish every run once, a killed worker's run going on from its
+checkpoint, at the same wall-clock when Ray's workers run at nice 0. But Ray runs its workers at
+niceness 15, so beside any other work on the host its runs get the CPU last; it adds its own
+processes (their memory is in the table) and a head node that must stay up for the whole grid
+(when it fails the cluster fails, and a driver's death loses its tasks). Optuna's storage is
+already a dependency, and its queue outlives every process: workers join and leave at any time,
+on any machine that reaches the storage.
 """
 
 from __future__ import annotations

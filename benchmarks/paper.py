@@ -628,11 +628,11 @@ def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
     curricula, _ = table3_runs(runs, seeds)
     if curricula:
         last = [c["curriculum"]["stages"][-1] for c in curricula]
-        first = then = steps(curriculum_stage_config(0, budget)["timesteps"])  # half the N = 10 budget each
+        stage = steps(curriculum_stage_config(0, budget)["timesteps"])  # each stage half the N = 10 budget
         lines.append(
             f"| line, 5 → 10 (curriculum) | {mean_std([100 * r['success_rate'] for r in last])}{legacy(curricula)}"
             f" | – | {PAPER_TABLE3['stage-10'][0]:.1f} | {100 * ceiling('line', 10, episodes=100)['success_rate']:.1f}"
-            f" | {first} + {then} |"
+            f" | {stage} + {stage} |"
         )
     costs = []
     for table in (1, 2, 3):
