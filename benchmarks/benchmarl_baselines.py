@@ -250,7 +250,7 @@ class Evaluations(Callback):
 
     def on_state_dict(self, state_dict: dict[str, Any]) -> None:
         buffers = {}
-        if not self.experiment.on_policy:  # what the replay buffers hold so far, in the order written
+        if not self.experiment.on_policy:  # what the buffers hold (in the order written until the storage wraps)
             # as plain tensors: BenchMARL loads checkpoints with torch.load's weights_only
             buffers = {g: b.storage[: len(b)].to_dict() for g, b in self.experiment.replay_buffers.items() if len(b)}
         state_dict[self.KEY] = {"history": list(self.history), "seconds": self.seconds(), "buffers": buffers}
