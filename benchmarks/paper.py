@@ -543,17 +543,12 @@ def glance(methods: list[str], budget: str, results: Path) -> Any:
     from sb3_hgat.envs.scripted import ceiling
 
     runs = finished_runs(budget, results)
+    seeds = sorted({run["seed"] for run in runs.values()})
     cells = TABLE_CELLS[1]
     fig, axes = plt.subplots(1, len(cells), figsize=(10, 0.34 * len(methods) + 1.4), sharey=True, squeeze=False)
     for column, (ax, (task, n)) in enumerate(zip(axes[0], cells)):
         for row, algo in enumerate(methods):
-            cell = (algo, task, n)
-            found = sorted(
-                (r for r in runs.values() if (r.get("algo"), r.get("task"), r.get("n_agents")) == cell),
-                key=lambda r: r["seed"],
-            )
-            found = [r for r in found if has_provenance(r)] or found
-            values = [100 * r["success_rate"] for r in found]
+            values = [100 * r["success_rate"] for r in cell_runs(runs, algo, task, n, seeds)]
             ax.scatter(values, [row] * len(values), s=14, color="C0", alpha=0.8, zorder=3)
             if values:
                 ax.plot([np.mean(values)] * 2, [row - 0.3, row + 0.3], color="C0", lw=1.5)
