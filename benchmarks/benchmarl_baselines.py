@@ -340,9 +340,7 @@ def run(
     settings.update(
         algo=PREFIX + algo, benchmarl={"experiment": _plain(config), "algorithm": _plain(experiment.algorithm_config)}
     )
-    record = provenance()
-    for package in PACKAGES:
-        record["versions"][package] = _version(package)
+    record = provenance(PACKAGES)
     summary = {
         **result.as_dict(),
         "task": task,
@@ -373,15 +371,6 @@ def _plain(config: Any) -> dict[str, Any]:
     from dataclasses import asdict
 
     return json.loads(json.dumps(asdict(config), default=str))
-
-
-def _version(package: str) -> str:
-    from importlib import metadata
-
-    try:
-        return metadata.version(package)
-    except metadata.PackageNotFoundError:
-        return "not installed"
 
 
 def parse_cell(name: str) -> tuple[str, int]:

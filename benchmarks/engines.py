@@ -22,6 +22,7 @@ from its checkpoint. Writes ``engines.md`` and ``engines.json`` under ``benchmar
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import signal
@@ -210,12 +211,9 @@ def main(argv: list[str] | None = None) -> None:
         report = ray_driver(args.seeds, args.results, args.runs, args.kill_one, args.niceness)
         args.report.write_text(json.dumps(report))
         return
-    try:
-        import ray
-    except ImportError:
+    if importlib.util.find_spec("ray") is None:
         parser.error("the comparison needs Ray: pip install ray")
-    record = provenance()
-    record["versions"]["ray"] = ray.__version__
+    record = provenance(("ray",))
     record["load_average"] = os.getloadavg()[0]  # other work on the host's cores changes what Ray's niceness costs
     rows = measure(args.seeds)
     command = "python -m benchmarks.engines --seeds " + " ".join(map(str, args.seeds))

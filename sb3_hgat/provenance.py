@@ -38,10 +38,11 @@ def git_commit(folder: Path = Path(__file__).parent) -> tuple[str | None, bool]:
         return None, False
 
 
-def package_versions() -> dict[str, str]:
-    """SB3's system report (Python, SB3, PyTorch, NumPy, Gymnasium, OS...) and the MARL stack's versions."""
+def package_versions(extra: tuple[str, ...] = ()) -> dict[str, str]:
+    """SB3's system report (Python, SB3, PyTorch, NumPy, Gymnasium, OS...), the MARL stack's
+    versions and those of the ``extra`` packages a result also depends on."""
     versions = dict(get_system_info(print_info=False)[0])
-    for package in PACKAGES:
+    for package in PACKAGES + extra:
         try:
             versions[package] = metadata.version(package)
         except metadata.PackageNotFoundError:
@@ -49,10 +50,11 @@ def package_versions() -> dict[str, str]:
     return versions
 
 
-def provenance() -> dict[str, Any]:
-    """``{"commit", "dirty", "versions", "cpu"}`` of this process's code and machine."""
+def provenance(extra_packages: tuple[str, ...] = ()) -> dict[str, Any]:
+    """``{"commit", "dirty", "versions", "cpu"}`` of this process's code and machine; ``versions``
+    also names ``extra_packages`` (an optional stack a benchmark ran on)."""
     commit, dirty = git_commit()
-    return {"commit": commit, "dirty": dirty, "versions": package_versions(), "cpu": cpu_model()}
+    return {"commit": commit, "dirty": dirty, "versions": package_versions(extra_packages), "cpu": cpu_model()}
 
 
 def has_provenance(result: dict[str, Any]) -> bool:
