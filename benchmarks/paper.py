@@ -145,6 +145,12 @@ def expected_minutes(job: tuple, minutes: dict[tuple[str, str], float]) -> tuple
     return (float(np.mean(scaled)), True) if scaled else (None, False)
 
 
+def runs_to_go(jobs: list[tuple], done: dict[str, dict]) -> list[tuple]:
+    """The jobs without a finished run of today's code: a run whose JSON records no commit and
+    settings (``has_provenance``) is run again, its JSON kept in its cell until the new one replaces it."""
+    return [job for job in jobs if job_name(job) not in done or not has_provenance(done[job_name(job)])]
+
+
 def plan(todo: list[tuple], done: dict[str, dict], workers: int) -> str:
     """The runs still to go, each with its expected minutes, so that a session can pick what fits."""
     cpu = cpu_model()
@@ -690,8 +696,13 @@ def main(argv: list[str] | None = None) -> None:
     if not args.aggregate_only:
         done = finished_runs(args.budget, args.results)
         jobs = grid(args.table, args.methods, args.seeds, args.budget, args.tasks)
-        todo = [job for job in jobs if job_name(job) not in done]
-        print(f"table {args.table}, {args.budget} budget: {len(todo)} of {len(jobs)} runs to go", flush=True)
+        todo = runs_to_go(jobs, done)
+        legacy_runs = sum(job_name(job) in done for job in todo)
+        print(
+            f"table {args.table}, {args.budget} budget: {len(todo)} of {len(jobs)} runs to go"
+            + (f" ({legacy_runs} of them again: their JSONs record no commit and settings)" if legacy_runs else ""),
+            flush=True,
+        )
         if args.plan:
             print(plan(todo, done, args.workers))
             return

@@ -309,12 +309,14 @@ def test_the_plan_lists_the_runs_to_go_with_their_expected_minutes_and_runs_noth
     siblings = {"maddpg-line5-seed0": (20.0, cpu_model()), "maddpg-line5-seed2": (50.0, "another CPU")}
     siblings["ppo-line5-seed0"] = (30.0, "another CPU")
     siblings |= {"ppo-polygon4-seed0": (10.0, "another CPU"), "dgn-polygon4-seed0": (40.0, "another CPU")}
+    recorded = {"settings": {}, "provenance": provenance()}
     for name, (minutes, cpu) in siblings.items():
-        (folder / f"{name}.json").write_text(json.dumps({"seed": int(name[-1]), "minutes": minutes, "cpus": [cpu]}))
+        run = {"seed": int(name[-1]), "minutes": minutes, "cpus": [cpu]} | recorded
+        (folder / f"{name}.json").write_text(json.dumps(run))
     argv = ["--table", "1", "--tasks", "line", "--methods", "maddpg", "ppo", "dgn", "sac", "--seeds", "0", "1", "2"]
     main([*argv, "--plan", "--results", str(tmp_path / "results"), "--runs", str(tmp_path / "runs")])
     out = capsys.readouterr().out
-    assert "9 of 12 runs to go" in out
+    assert "9 of 12 runs to go" in out and "again" not in out
     assert "maddpg-line5-seed1: 20 min" in out  # this CPU's sibling, not the other CPU's 50
     assert "ppo-line5-seed2: 30 min" in out  # any CPU's sibling where none ran here
     assert "dgn-line5-seed0: ~120 min" in out  # PPO's 30 on line, times DGN / PPO on polygon (40 / 10)
@@ -322,6 +324,21 @@ def test_the_plan_lists_the_runs_to_go_with_their_expected_minutes_and_runs_noth
     assert "the 6 with an estimate about 440 min of one core (220 min on 2 workers)" in out
     assert sorted(p.name for p in folder.iterdir()) == sorted(f"{name}.json" for name in siblings)
     assert not (tmp_path / "runs").exists() and not (tmp_path / "results" / "paper_table1.md").exists()
+
+
+def test_a_run_of_unknown_code_is_run_again_and_its_minutes_still_estimate_the_new_run(tmp_path, capsys):
+    folder = tmp_path / "results" / "paper_runs" / "laptop"
+    folder.mkdir(parents=True)
+    legacy = {"seed": 0, "minutes": 25.0, "cpus": [cpu_model()], "success_rate": 0.5}  # no commit, no settings
+    (folder / "sac-line5-seed0.json").write_text(json.dumps(legacy))
+    today = {"seed": 1, "minutes": 30.0, "cpus": [cpu_model()], "settings": {}, "provenance": provenance()}
+    (folder / "sac-line5-seed1.json").write_text(json.dumps(today))
+    argv = ["--table", "1", "--tasks", "line", "--methods", "sac", "--seeds", "0", "1", "--plan"]
+    main([*argv, "--results", str(tmp_path / "results"), "--runs", str(tmp_path / "runs")])
+    out = capsys.readouterr().out
+    assert "1 of 2 runs to go (1 of them again: their JSONs record no commit and settings)" in out
+    assert "sac-line5-seed0: 28 min" in out and "sac-line5-seed1" not in out  # both siblings' mean
+    assert json.loads((folder / "sac-line5-seed0.json").read_text()) == legacy  # kept until its new run replaces it
 
 
 def test_tasks_pick_a_task_or_one_team_size_and_an_unknown_name_is_refused(tmp_path, capsys):
