@@ -40,7 +40,7 @@ from optuna.exceptions import UpdateFinishedTrialError
 from optuna.storages import BaseStorage
 from optuna.trial import TrialState
 
-from benchmarks.paper import METHODS, RESULTS, finished_runs, grid, job_name, run_cell
+from benchmarks.paper import METHODS, RESULTS, finished_runs, grid, job_name, run_cell, runs_to_go
 from sb3_hgat.tune.storage import heartbeat, is_dead, open_storage, trial_id, worker_name
 
 QUEUED = (TrialState.WAITING, TrialState.RUNNING, TrialState.COMPLETE)
@@ -58,10 +58,11 @@ def jobs_in(study: optuna.Study, states: tuple[TrialState, ...]) -> list[tuple]:
 
 
 def submit(study: optuna.Study, jobs: list[tuple], results: Path = RESULTS) -> list[tuple]:
-    """Queue the ``jobs`` that are neither queued, running nor finished (here or in the study)."""
+    """Queue the ``jobs`` that are neither queued, running nor finished (here or in the study); a
+    finished run of unknown code (no commit and settings in its JSON) is queued again."""
     taken = set(jobs_in(study, QUEUED))
     done = {budget: finished_runs(budget, results) for budget in {job[4] for job in jobs}}
-    new = [job for job in jobs if job not in taken and job_name(job) not in done[job[4]]]
+    new = [job for job in jobs if job not in taken and runs_to_go([job], done[job[4]])]
     for job in new:
         study.enqueue_trial({}, user_attrs={"job": list(job), "name": job_name(job)})
     return new

@@ -53,6 +53,9 @@ NAMES |= {"sac": "SAC (SB3, shared)", "ppo": "PPO (SB3, shared)"}
 # a maintained library's own algorithms on the same cells (benchmarks.benchmarl_baselines runs them)
 BENCHMARL_METHODS = ("benchmarl_mappo", "benchmarl_masac", "benchmarl_maddpg", "benchmarl_ippo")
 NAMES |= {m: f"{m.removeprefix('benchmarl_').upper()} (BenchMARL)" for m in BENCHMARL_METHODS}
+# each method with the best settings of its study of equal size (benchmarks.tuning runs both)
+TUNED_METHODS = tuple(f"tuned_{m}" for m in METHODS)
+NAMES |= {f"tuned_{m}": f"{NAMES[m].split(' (')[0]} (tuned)" for m in METHODS}
 TABLE_CELLS = {
     1: [("navigation", 3), ("line", 5), ("polygon", 4), ("pursuit", 4)],
     2: [("navigation", 3), ("navigation", 7), ("navigation", 11), ("navigation", 15)],
@@ -114,7 +117,21 @@ def run_name(algo: str, task: str, n_agents: int, seed: int) -> str:
 
 
 def job_name(job: tuple) -> str:
-    return run_name(*job[:4]) + ("-curriculum" if job[5] == "curriculum" else "")
+    algo, task, n_agents, seed, _, kind = job
+    if kind == "tuned":  # a row of its own: the method with its study's best settings
+        return run_name(f"tuned_{algo}", task, n_agents, seed)
+    return run_name(algo, task, n_agents, seed) + ("-curriculum" if kind == "curriculum" else "")
+
+
+def tuned_settings(algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS) -> dict[str, Any]:
+    """What ``algo``'s study on the cell found (``benchmarks.tuning`` writes its ``tuned.yaml``):
+    the best trial's values of the method's search space, laid over the cell's settings."""
+    path = results / "tuning" / budget / f"{task}{n_agents}" / algo / "tuned.yaml"
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"{path} is missing: {algo}'s study on {task} {n_agents} has not finished (python -m benchmarks.tuning)"
+        )
+    return yaml.safe_load(path.read_text())
 
 
 def cell_minutes(done: dict[str, dict], cpu: str) -> dict[tuple[str, str], float]:
@@ -176,7 +193,7 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
     included, when the grid is started again."""
     import torch
 
-    from sb3_hgat.experiment import curriculum, has_checkpoints, train_once
+    from sb3_hgat.experiment import curriculum, deep_update, has_checkpoints, train_once
 
     algo, task, n_agents, seed, budget, kind = job
     torch.set_num_threads(1)
@@ -184,6 +201,8 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
     out = runs / "paper" / budget / name
     record_attempt(out)
     config = cell_config(algo, task, n_agents, seed, budget)
+    if kind == "tuned":
+        config = deep_update(config, tuned_settings(algo, task, n_agents, budget, results))
     config["save_replay_buffer"] = True  # what a resumed cell needs to go on unchanged
     adopted_minutes, cpus = 0.0, attempt_cpus(out)
     if kind == "curriculum":  # Table 3: 5 then 10 agents, half the budget each
@@ -199,6 +218,8 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
         _, _, result = train_once(config, out, progress_bar=False, resume=has_checkpoints(out))
     minutes = kept_seconds(out) / 60 + adopted_minutes
     result.update(algo=algo, task=task, n_agents=n_agents, seed=seed, budget=budget, minutes=minutes, cpus=cpus)
+    if kind == "tuned":
+        result["tuned"] = True
     result.update(settings=as_written(config), provenance=provenance())
     path = results / "paper_runs" / budget / f"{name}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -456,12 +477,20 @@ def table_markdown(
         " reference's here on the same success rules, and the paper does not give the rule or start states that"
         " yield them, so they are shown, not compared.",
         "† the cell's runs predate the record of commit and settings in each run JSON: their code is not known.",
+        *(TUNED_NOTE if any(m in TUNED_METHODS for m in methods) else []),
         f"Wall-clock: {sum(r['minutes'] for r in counted):.1f} min of runs in all ({len(counted)} runs, one torch"
         f" thread each), {machines(counted)}.",
         f"Command: `python -m benchmarks.paper --table {table} --budget {budget} --seeds {' '.join(map(str, seeds))}`.",
         "",
     ]
     return "\n".join(lines)
+
+
+TUNED_NOTE = [
+    "(tuned): the method's settings from the best trial of its Optuna study on the cell, every method's study the"
+    " same size (trials, agent-steps a trial, pruner, sampler; `python -m benchmarks.tuning`, reports in"
+    " `benchmarks/results/tuning/`), re-run at this budget; the other rows keep the shared settings."
+]
 
 
 def stitched_history(stages: list[dict]) -> list[dict]:
@@ -501,8 +530,7 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
         paper = PAPER_TABLE1 if table == 1 else PAPER_TABLE2
         for task, n in selected_cells(table, tasks):
             panels[task, n] = {
-                NAMES[algo]: [runs[k]["history"] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
-                for algo in methods
+                NAMES[algo]: [run["history"] for run in cell_runs(runs, algo, task, n, seeds)] for algo in methods
             }
             figure = paper["hgatsac"][TABLE_CELLS[table].index((task, n))]
             paper_s[task, n] = figure[0] if isinstance(figure, tuple) else figure
@@ -612,7 +640,9 @@ def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
     for column, (task, n) in enumerate(TABLE_CELLS[1]):
         cells = {algo: cell_runs(runs, algo, task, n, seeds) for algo in table_methods(runs)}
         others = {
-            a: np.mean([r["success_rate"] for r in found]) for a, found in cells.items() if found and a != "hgatsac"
+            a: np.mean([r["success_rate"] for r in found])
+            for a, found in cells.items()
+            if found and a not in ("hgatsac", "tuned_hgatsac")
         }
         baseline = "not run"
         if others:
@@ -653,8 +683,10 @@ def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
 
 
 def table_methods(runs: dict[str, dict]) -> list[str]:
-    """The tables' rows: every method of the grid, then BenchMARL's where any of its runs finished."""
-    return list(METHODS) + [m for m in BENCHMARL_METHODS if any(name.startswith(f"{m}-") for name in runs)]
+    """The tables' rows: every method of the grid, then BenchMARL's and the tuned ones where any of
+    their runs finished."""
+    extra = BENCHMARL_METHODS + TUNED_METHODS
+    return list(METHODS) + [m for m in extra if any(name.startswith(f"{m}-") for name in runs)]
 
 
 def table_stem(table: int, budget: str) -> str:

@@ -54,3 +54,19 @@ def test_two_workers_finish_a_smoke_grid_once_each_after_one_is_killed_mid_run(t
     collected = finished_runs("smoke", results)
     assert sorted(collected) == done and all(run["settings"] and run["provenance"] for run in collected.values())
     assert json.loads((results / "paper_runs" / "smoke" / f"{victim}.json").read_text())["timesteps"] == 600
+
+
+def test_submit_queues_a_run_of_unknown_code_again_and_not_one_of_todays(tmp_path):
+    from benchmarks.grid import grid_storage, open_grid, submit
+    from benchmarks.paper import grid
+    from sb3_hgat.provenance import provenance
+
+    folder = tmp_path / "results" / "paper_runs" / "smoke"
+    folder.mkdir(parents=True)
+    (folder / "sac-navigation3-seed0.json").write_text(json.dumps({"success_rate": 0.1}))  # no commit, no settings
+    today = {"success_rate": 0.2, "settings": {}, "provenance": provenance()}
+    (folder / "sac-navigation3-seed1.json").write_text(json.dumps(today))
+    study = open_grid(grid_storage(str(tmp_path / "grid.log")), "g")
+    jobs = grid(1, ["sac"], [0, 1], "smoke", ["navigation3"])
+    assert [job[3] for job in submit(study, jobs, tmp_path / "results")] == [0]
+    assert submit(study, jobs, tmp_path / "results") == []  # queued once

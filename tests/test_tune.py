@@ -114,6 +114,23 @@ def test_a_pruner_set_to_prune_prunes(tmp_path):
     assert "pruned at" in study.trials[0].user_attrs["prune_reason"]
 
 
+def test_trials_are_scored_on_the_validation_games_not_the_held_out_ones(tmp_path, monkeypatch):
+    from sb3_hgat.settings import EVAL_SEED, VALIDATION_SEED
+    from sb3_hgat.tune import objective
+
+    seeds = []
+
+    class Spy(objective.TrialEvalCallback):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            seeds.append(self.eval_seed)
+
+    monkeypatch.setattr(objective, "TrialEvalCallback", Spy)
+    study, storage = make_study(tmp_path)
+    run_worker(study, Objective(base_config(), n_evaluations=1), n_trials=1, log=lambda _: None, storage=storage)
+    assert seeds == [VALIDATION_SEED] != [EVAL_SEED]  # settings picked on the test games would be scored on them
+
+
 def test_a_trial_is_scored_at_the_end_of_its_budget(tmp_path):
     # 2 evaluations of a 300-step budget: SB3's drifting schedule evaluates at 152 (or 160) only
     study, storage = make_study(tmp_path, pruner=optuna.pruners.NopPruner())

@@ -10,7 +10,7 @@ import numpy as np
 import optuna
 
 from sb3_hgat.evaluation import Evaluation, TeamEvalCallback
-from sb3_hgat.experiment import EVAL_SEED, deep_update, make_envs, make_eval_envs, new_model
+from sb3_hgat.experiment import VALIDATION_SEED, deep_update, make_envs, make_eval_envs, new_model
 from sb3_hgat.tune.search_space import SPACES
 
 
@@ -76,7 +76,8 @@ class Objective:
         eval_env = make_eval_envs(config, config["eval_episodes"])
         model = new_model(config, env, verbose=0)
         eval_freq = max(1, config["timesteps"] // self.n_evaluations)
-        callback = TrialEvalCallback(trial, eval_env, eval_freq, config["eval_episodes"], eval_seed=EVAL_SEED)
+        # validation games: settings chosen on the held-out games (EVAL_SEED) would be scored on them too
+        callback = TrialEvalCallback(trial, eval_env, eval_freq, config["eval_episodes"], eval_seed=VALIDATION_SEED)
         model.learn(config["timesteps"], callback=callback)
         if callback.pruned:
             raise optuna.TrialPruned(f"pruned at {model.num_timesteps} agent-steps")

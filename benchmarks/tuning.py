@@ -1,0 +1,194 @@
+"""Equal tuning effort: an Optuna study of the same size for every method on a Table 1 cell, then
+each method's best settings re-run on the table's seeds as the table's "tuned" rows.
+
+    python -m benchmarks.tuning --methods maac dgn g2anet maddpg sac hgatsac [--workers 2]
+    python -m benchmarks.tuning --plan            # the studies' trials and the tuned runs to go
+    python -m benchmarks.tuning --report-only     # the studies' reports from their trials so far
+
+Every study searches its method's space (``sb3_hgat.tune.search_space.SPACES``) over the cell's
+shared settings (``benchmarks.paper.cell_config``: the task's recipe, what every row of the table
+gets) with the same size: ``STUDY_SIZES[budget]`` trials of as many agent-steps each, the same
+evaluations reported to the same pruner (median) and a TPE sampler of the same seed. Trials
+score on the validation games (seeds 20000+), never on the held-out games the table evaluates on.
+
+The studies live in one Optuna journal (``benchmarks/results/tuning/<budget>/<cell>/studies.log``, a
+study per method), so any number of processes can work on them and a study killed mid-way (a session's
+end) goes on where it stopped, losing only the trials that were running. A finished study writes
+its report (``sb3-hgat tune report``'s table and plots) and ``tuned.yaml``, the best trial's
+settings, which ``benchmarks.paper``'s tuned cells lay over the cell's settings
+(``tuned_<method>-<task><N>-seed<s>.json``, resumable as every cell is).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import optuna
+import yaml
+from optuna.storages import BaseStorage
+from optuna.trial import FixedTrial, TrialState
+
+from benchmarks.paper import METHODS, RESULTS, cell_config, finished_runs, job_name, run_cell, runs_to_go
+from sb3_hgat.provenance import provenance
+from sb3_hgat.tune.objective import Objective
+from sb3_hgat.tune.report import write_report
+from sb3_hgat.tune.search_space import SPACES
+from sb3_hgat.tune.storage import open_storage
+from sb3_hgat.tune.worker import FINISHED, pruners, run_worker, samplers
+
+# one size for every method's study: trials, agent-steps a trial, evaluations (to the pruner) and
+# their episodes; "smoke" checks the plumbing in seconds
+STUDY_SIZES = {
+    "smoke": {"trials": 2, "timesteps": 600, "n_evaluations": 1, "eval_episodes": 2},
+    "laptop": {"trials": 10, "timesteps": 150_000, "n_evaluations": 4, "eval_episodes": 50},
+}
+PRUNER, SAMPLER, SAMPLER_SEED = "median", "tpe", 0
+CELLS = [("navigation", 3)]  # the cells studied (pursuit 4 too where the compute allows)
+
+
+def study_folder(task: str, n_agents: int, budget: str, results: Path = RESULTS) -> Path:
+    return results / "tuning" / budget / f"{task}{n_agents}"
+
+
+def base_config(algo: str, task: str, n_agents: int, budget: str) -> dict:
+    """The cell's shared settings with the study's budget a trial: what every trial starts from."""
+    size = STUDY_SIZES[budget]
+    config = cell_config(algo, task, n_agents, 0, "smoke" if budget == "smoke" else "laptop")
+    return dict(config, timesteps=size["timesteps"], eval_episodes=size["eval_episodes"])
+
+
+def studies_storage(task: str, n_agents: int, budget: str, results: Path = RESULTS) -> BaseStorage:
+    return open_storage(str(study_folder(task, n_agents, budget, results) / "studies.log"))
+
+
+def open_study(
+    algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS, storage: BaseStorage | None = None
+) -> optuna.Study:
+    """``algo``'s study on the cell, created with this budget's size; one of another size is refused."""
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage = storage or studies_storage(task, n_agents, budget, results)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        study = optuna.create_study(
+            storage=storage,
+            study_name=algo,
+            direction="maximize",
+            load_if_exists=True,
+            sampler=samplers(SAMPLER_SEED)[SAMPLER],
+            pruner=pruners()[PRUNER],
+        )
+    size = dict(STUDY_SIZES[budget], pruner=PRUNER, sampler=SAMPLER, sampler_seed=SAMPLER_SEED)
+    if "size" not in study.user_attrs:  # a new study
+        study.set_user_attr("base_config", base_config(algo, task, n_agents, budget))
+        study.set_user_attr("algo", algo)
+        study.set_user_attr("size", size)
+    elif study.user_attrs["size"] != size:
+        raise ValueError(
+            f"study {study.study_name!r} in {study_folder(task, n_agents, budget, results)} was run with"
+            f" {study.user_attrs['size']}, not today's {size}: every method's study must have the same size"
+            " (move its studies.log away to start over)"
+        )
+    return study
+
+
+def trials_to_go(study: optuna.Study, budget: str) -> int:
+    return max(0, STUDY_SIZES[budget]["trials"] - len(study.get_trials(deepcopy=False, states=FINISHED)))
+
+
+def tune(algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS) -> str:
+    """Run ``algo``'s study to its size (in its own process: one torch thread), then write its report."""
+    import torch
+
+    torch.set_num_threads(1)
+    storage = studies_storage(task, n_agents, budget, results)
+    study = open_study(algo, task, n_agents, budget, results, storage)
+    size = STUDY_SIZES[budget]
+    objective = Objective(study.user_attrs["base_config"], algo, size["n_evaluations"])
+    run_worker(study, objective, size["trials"], size["trials"], storage=storage, log=lambda _: None)
+    report(algo, task, n_agents, budget, results)
+    return algo
+
+
+def report(algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS) -> Path | None:
+    """Write the study's report and, once it has its size, ``tuned.yaml``: the best trial's values of
+    the method's search space (what the tuned cells lay over the cell's settings)."""
+    study = open_study(algo, task, n_agents, budget, results)
+    if not study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+        return None
+    out = study_folder(task, n_agents, budget, results) / algo
+    write_report(study, out)
+    minutes = [t.duration.total_seconds() / 60 for t in study.get_trials(deepcopy=False, states=FINISHED)]
+    record = {
+        "algo": algo,
+        "task": task,
+        "n_agents": n_agents,
+        "budget": budget,
+        "size": study.user_attrs["size"],
+        "finished_trials": len(minutes),
+        "minutes": sum(minutes),
+        "best_trial": study.best_trial.number,
+        "best_score": study.best_value,
+        "best_params": study.best_params,
+        "provenance": provenance(),
+    }
+    (out / "study.json").write_text(json.dumps(record, indent=2))
+    if trials_to_go(study, budget) == 0:
+        overrides = SPACES[algo](FixedTrial(study.best_params))
+        (out / "tuned.yaml").write_text(yaml.safe_dump(overrides, sort_keys=False))
+    return out
+
+
+def tuned_jobs(methods: list[str], seeds: list[int], budget: str, results: Path = RESULTS) -> list[tuple]:
+    """The tuned cells whose study has its ``tuned.yaml``."""
+    return [
+        (algo, task, n, seed, budget, "tuned")
+        for task, n in CELLS
+        for algo in methods
+        if (study_folder(task, n, budget, results) / algo / "tuned.yaml").is_file()
+        for seed in seeds
+    ]
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
+    parser.add_argument("--budget", default="laptop", choices=list(STUDY_SIZES))
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="the tuned cells' seeds")
+    parser.add_argument("--workers", type=int, default=2, help="studies (then runs) at a time, one torch thread each")
+    parser.add_argument("--plan", action="store_true", help="only list the trials and tuned runs to go")
+    parser.add_argument("--report-only", action="store_true", help="only write the studies' reports")
+    parser.add_argument("--results", type=Path, default=RESULTS)
+    parser.add_argument("--runs", type=Path, default=Path("runs"))
+    args = parser.parse_args(argv)
+    studies = [(algo, task, n) for task, n in CELLS for algo in args.methods]
+    if args.report_only:
+        for algo, task, n in studies:
+            out = report(algo, task, n, args.budget, args.results)
+            print(f"{algo} on {task} {n}: " + (f"report in {out}" if out else "no completed trial yet"))
+        return
+    to_go = {s: trials_to_go(open_study(*s, args.budget, args.results), args.budget) for s in studies}
+    print("trials to go: " + ", ".join(f"{algo} on {task}{n} {k}" for (algo, task, n), k in to_go.items()))
+    if args.plan:
+        todo = runs_to_go(
+            tuned_jobs(args.methods, args.seeds, args.budget, args.results), finished_runs(args.budget, args.results)
+        )
+        print(f"tuned runs to go (of finished studies): {', '.join(map(job_name, todo)) or 'none'}")
+        return
+    with ProcessPoolExecutor(max(1, args.workers)) as pool:
+        futures = [pool.submit(tune, *s, args.budget, args.results) for s, k in to_go.items() if k]
+        for future in futures:
+            print(f"study of {future.result()} finished", flush=True)
+        for algo, task, n in studies:  # a study finished elsewhere (another worker) has its report too
+            report(algo, task, n, args.budget, args.results)
+        jobs = tuned_jobs(args.methods, args.seeds, args.budget, args.results)
+        todo = runs_to_go(jobs, finished_runs(args.budget, args.results))
+        for future in [pool.submit(run_cell, job, args.results, args.runs) for job in todo]:
+            print(f"finished {future.result()}", flush=True)
+
+
+if __name__ == "__main__":
+    main()

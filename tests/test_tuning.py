@@ -1,0 +1,56 @@
+"""Equal tuning effort (benchmarks.tuning): one study size for every method, its best settings
+re-run as the table's tuned rows."""
+
+import json
+
+import pytest
+import yaml
+
+from benchmarks import tuning
+from benchmarks.paper import cell_config
+from benchmarks.paper import main as paper_main
+from sb3_hgat.experiment import deep_update
+from sb3_hgat.provenance import has_provenance
+
+
+@pytest.mark.slow
+def test_every_method_gets_a_study_of_one_size_and_its_best_settings_become_a_tuned_row(tmp_path, capsys):
+    results, runs = tmp_path / "results", tmp_path / "runs"
+    argv = ["--budget", "smoke", "--methods", "sac", "maddpg", "--seeds", "0", "--workers", "2"]
+    tuning.main([*argv, "--results", str(results), "--runs", str(runs)])
+    folder = results / "tuning" / "smoke" / "navigation3"
+    size = tuning.STUDY_SIZES["smoke"]
+    for algo in ("sac", "maddpg"):
+        study = tuning.open_study(algo, "navigation", 3, "smoke", results)
+        assert len(study.trials) == size["trials"] and study.user_attrs["size"]["timesteps"] == size["timesteps"]
+        record = json.loads((folder / algo / "study.json").read_text())
+        assert record["finished_trials"] == size["trials"] and record["provenance"]["commit"]
+        tuned = yaml.safe_load((folder / algo / "tuned.yaml").read_text())
+        assert (folder / algo / "report.md").is_file()
+        cell = json.loads((results / "paper_runs" / "smoke" / f"tuned_{algo}-navigation3-seed0.json").read_text())
+        expected = deep_update(cell_config(algo, "navigation", 3, 0, "smoke"), tuned)
+        assert cell["settings"] == {k: v for k, v in expected.items() if k != "save_replay_buffer"}
+        assert cell["tuned"] and has_provenance(cell)
+        assert tuned["algorithm"]["learning_rate"] == study.best_params["learning_rate"]
+    assert "exploration_noise" in yaml.safe_load((folder / "maddpg" / "tuned.yaml").read_text())["algorithm"]
+    capsys.readouterr()
+    tuning.main([*argv, "--plan", "--results", str(results), "--runs", str(runs)])  # nothing left to run
+    assert "sac on navigation3 0, maddpg on navigation3 0" in capsys.readouterr().out
+    paper_main(["--table", "1", "--budget", "smoke", "--aggregate-only", "--seeds", "0", "--results", str(results)])
+    table = (results / "paper_table1_smoke.md").read_text()
+    assert "| SAC (tuned) | " in table and "| MADDPG (tuned) | " in table and "(tuned): the method's settings" in table
+    assert "| MAAC (tuned)" not in table  # no study, no row
+
+
+def test_a_study_of_another_size_is_refused_with_what_to_do(tmp_path, monkeypatch):
+    tuning.open_study("sac", "navigation", 3, "smoke", tmp_path)
+    monkeypatch.setitem(tuning.STUDY_SIZES, "smoke", dict(tuning.STUDY_SIZES["smoke"], trials=3))
+    with pytest.raises(ValueError, match="every method's study must have the same size"):
+        tuning.open_study("sac", "navigation", 3, "smoke", tmp_path)
+
+
+def test_a_tuned_cell_without_its_study_says_which_study_to_run(tmp_path):
+    from benchmarks.paper import tuned_settings
+
+    with pytest.raises(FileNotFoundError, match="python -m benchmarks.tuning"):
+        tuned_settings("dgn", "navigation", 3, "laptop", tmp_path)
