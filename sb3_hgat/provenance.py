@@ -25,15 +25,20 @@ def cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
+RESULT_FILES = ":(top,exclude)benchmarks/results"  # results the runs write: not the code a run ran
+
+
 def git_commit(folder: Path = Path(__file__).parent) -> tuple[str | None, bool]:
-    """The commit of the checkout ``folder`` is in, and whether tracked files differ from it;
+    """The commit of the checkout ``folder`` is in, and whether tracked files other than the
+    committed results differ from it (a run beside others that have written theirs is not dirty);
     (None, False) outside a git checkout (an installed wheel)."""
 
     def git(*args: str) -> str:
         return subprocess.run(["git", *args], cwd=folder, capture_output=True, text=True, check=True).stdout.strip()
 
     try:
-        return git("rev-parse", "HEAD"), bool(git("status", "--porcelain", "--untracked-files=no"))
+        changed = git("status", "--porcelain", "--untracked-files=no", "--", ":(top)", RESULT_FILES)
+        return git("rev-parse", "HEAD"), bool(changed)
     except (OSError, subprocess.CalledProcessError):
         return None, False
 
