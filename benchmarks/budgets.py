@@ -26,6 +26,7 @@ from benchmarks.paper import (
     cell_runs,
     finished_runs,
     legacy,
+    reference,
     steps,
     table_methods,
 )
@@ -94,14 +95,13 @@ def budgets_plot(task: str, n: int, results: Path = RESULTS) -> Any:
     import matplotlib.pyplot as plt
 
     from benchmarks.plots import draw_references, draw_seeds, robust_ylim, task_title
-    from sb3_hgat.envs.scripted import ceiling
 
     runs = {budget: finished_runs(budget, results) for budget in BUDGETS}
     seeds = sorted({run["seed"] for found in runs.values() for run in found.values()} | {0})
     methods = list(dict.fromkeys(m for budget in BUDGETS for m in table_methods(runs[budget])))
     colours = {algo: plt.cm.tab20((2 * i) % 20 + (2 * i) // 20 % 2) for i, algo in enumerate(methods)}  # dark first
     fig, axes = plt.subplots(2, len(BUDGETS), figsize=(10, 6.4), squeeze=False)
-    reference = 100 * ceiling(task, n, episodes=100)["success_rate"]
+    scripted = 100 * reference(task, n)["success_rate"]
     paper = PAPER_TABLE1["hgatsac"][TABLE_CELLS[1].index((task, n))][0]
     for column, budget in enumerate(BUDGETS):
         returns = []
@@ -110,7 +110,7 @@ def budgets_plot(task: str, n: int, results: Path = RESULTS) -> Any:
             draw_seeds(axes[0, column], histories, "success_rate", 100, colours[algo], NAMES[algo])
             returns.append(draw_seeds(axes[1, column], histories, "mean_return", 1, colours[algo], NAMES[algo]))
         robust_ylim(axes[1, column], returns)
-        draw_references(axes[0, column], paper, reference)
+        draw_references(axes[0, column], paper, scripted)
         axes[0, column].axhline(100 * THRESHOLD, color="grey", lw=0.6, alpha=0.5)
         axes[0, column].set_ylim(-2, 102)
         axes[0, column].set_title(f"{task_title(task, n)}: {budget} budget", fontsize=9)

@@ -13,7 +13,7 @@ cores, one torch thread each. Every finished run is a JSON under
 killed mid-way (a session's end) goes on from its last checkpoint with its replay buffer: a grid
 longer than a session takes several sessions. ``--methods``, ``--tasks`` and ``--seeds`` pick
 what runs; the table always holds every finished run of its budget. Output: ``paper_table<T>.md`` (S% and MEL,
-mean ± std over seeds, the paper's figure beside each, the ceiling as a row) and
+mean ± std over seeds, the paper's figure beside each, the scripted reference as a row) and
 ``paper_table<T>.png`` (S% and return against agent-steps, a panel per task).
 
 Every method of a cell gets the same settings: the task's recipe and the shared SAC settings, not
@@ -31,6 +31,7 @@ every team size the same number of episodes, so agent-steps grow with N (navigat
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import re
 import shutil
@@ -110,6 +111,15 @@ def curriculum_stage_config(seed: int, budget: str) -> dict[str, Any]:
     """The settings of Table 3's first curriculum stage: the N = 10 cell's, at 5 agents on half its budget."""
     config = cell_config("hgatsac", "line", 10, seed, budget)
     return dict(config, n_agents=CURRICULUM_FIRST, timesteps=config["timesteps"] // 2)
+
+
+@functools.cache
+def reference(task: str, n_agents: int) -> dict[str, float]:
+    """The scripted reference on the cell's 100 held-out games, once a process (the tables, plots
+    and the glance all show it)."""
+    from sb3_hgat.envs.scripted import ceiling
+
+    return ceiling(task, n_agents, episodes=100)
 
 
 def run_name(algo: str, task: str, n_agents: int, seed: int) -> str:
@@ -353,6 +363,17 @@ def table3_runs(runs: dict[str, dict], seeds: list[int]) -> tuple[list[dict], li
     return curricula, scratch
 
 
+def table_runs(
+    table: int, runs: dict[str, dict], methods: list[str], seeds: list[int], cells: list[tuple[str, int]] | None = None
+) -> list[dict]:
+    """The finished runs a table holds (``cells``: Table 1 or 2's columns shown): what its wall-clock
+    line and the README's cost sentence count."""
+    if table == 3:
+        return sum(table3_runs(runs, seeds), [])
+    shown = TABLE_CELLS[table] if cells is None else cells
+    return [run for algo in methods for task, n in shown for run in cell_runs(runs, algo, task, n, seeds)]
+
+
 def machines(runs: list[dict]) -> str:
     """Which CPUs the runs ran on, with how many runs each: minutes from different CPUs do not compare."""
     counts = Counter(" + ".join(r.get("cpus") or ["CPU not recorded"]) for r in runs)
@@ -400,8 +421,6 @@ def return_table(
 def table_markdown(
     table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None, results: Path = RESULTS
 ) -> str:
-    from sb3_hgat.envs.scripted import ceiling
-
     runs = finished_runs(budget, results)
     lines = [f"# Table {table}, reproduced ({budget} budget)", ""]
     if table == 3:
@@ -424,7 +443,7 @@ def table_markdown(
                 f"| {label} | {per_seed} | {s} | {near} | {mel} | {len(rows)} | {paper[0]:.1f} | {paper[1]:.2f} |"
             )
         for n in (CURRICULUM_FIRST, 10):
-            top = ceiling("line", n, episodes=100)
+            top = reference("line", n)
             s, mel = f"{100 * top['success_rate']:.1f}", f"{top['mel']:.1f}"
             lines.append(f"| reference: scripted team, N = {n} | | {s} | | {mel} | | | |")
         budgets = sorted({sum(r["timesteps"] for r in d["stages"]) for d in done} | {r["timesteps"] for r in scratch})
@@ -436,18 +455,15 @@ def table_markdown(
                 " settings, copied in by `--adopt-main-jobs`); its minutes are counted in the wall-clock. Those runs"
                 " predate the near-miss figures (n/a; `ablations.md` replays them)."
             )
-        counted = curricula + scratch
     else:
         cells = selected_cells(table, tasks)
         lines.append("| method | " + " | ".join(f"{t} N = {n}: S% / MEL (paper S%)" for t, n in cells) + " |")
         lines.append("|---|" + "---|" * len(cells))
-        counted = []
         for algo in methods:
             row = [NAMES[algo]]
             for task, n in cells:
                 column = TABLE_CELLS[table].index((task, n))  # the paper's column, whatever the filter
                 found = cell_runs(runs, algo, task, n, seeds)
-                counted += found
                 paper = PAPER_TABLE1 if table == 1 else PAPER_TABLE2
                 paper_s = paper.get(algo, [None] * 4)[column]
                 paper_s = paper_s[0] if isinstance(paper_s, tuple) else paper_s
@@ -460,13 +476,14 @@ def table_markdown(
                 )
                 row.append(ours + (f" ({paper_s:.1f})" if paper_s is not None else " (–)"))
             lines.append("| " + " | ".join(row) + " |")
-        top = [ceiling(task, n, episodes=100) for task, n in cells]
+        top = [reference(task, n) for task, n in cells]
         lines.append(
             "| reference: scripted team / chase heuristic | "
             + " | ".join(f"{100 * c['success_rate']:.1f} / {c['mel']:.1f}" for c in top)
             + " |"
         )
         lines += return_table(runs, methods, seeds, cells)
+    counted = table_runs(table, runs, methods, seeds, None if table == 3 else selected_cells(table, tasks))
     lines += [
         "",
         f"Budget `{budget}`; seeds {', '.join(map(str, seeds))}; each run evaluated on held-out games (seeds 10000+),",
@@ -513,7 +530,6 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
     import matplotlib.pyplot as plt
 
     from benchmarks.plots import draw_references, draw_seeds, robust_ylim, task_title
-    from sb3_hgat.envs.scripted import ceiling
 
     runs = finished_runs(budget, results)
     panels: dict[tuple[str, int], dict[str, list[list[dict]]]] = {}
@@ -543,8 +559,8 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
             draw_seeds(axes[0, column], curves, "success_rate", 100, colours[label], label)
             returns.append(draw_seeds(axes[1, column], curves, "mean_return", 1, colours[label], label))
         robust_ylim(axes[1, column], returns)
-        reference = 100 * ceiling(task, n, episodes=100)["success_rate"]
-        draw_references(axes[0, column], paper_s[task, n], reference)
+        scripted = 100 * reference(task, n)["success_rate"]
+        draw_references(axes[0, column], paper_s[task, n], scripted)
         if table == 3 and curricula:  # where the team grows
             for row in (0, 1):
                 axes[row, column].axvline(curricula[0]["curriculum"]["stages"][0]["timesteps"] / 1e6, ls=":", c="grey")
@@ -574,7 +590,6 @@ def glance(methods: list[str], budget: str, results: Path) -> Any:
     import matplotlib.pyplot as plt
 
     from benchmarks.plots import REFERENCE_STYLE, task_title
-    from sb3_hgat.envs.scripted import ceiling
 
     runs = finished_runs(budget, results)
     seeds = sorted({run["seed"] for run in runs.values()})
@@ -589,7 +604,7 @@ def glance(methods: list[str], budget: str, results: Path) -> Any:
             figure = PAPER_TABLE1.get(algo)
             if figure is not None:
                 ax.scatter([figure[column][0]], [row], marker="x", color="black", s=22, zorder=4)
-        ax.axvline(100 * ceiling(task, n, episodes=100)["success_rate"], **REFERENCE_STYLE)
+        ax.axvline(100 * reference(task, n)["success_rate"], **REFERENCE_STYLE)
         ax.set_xlim(-4, 104)
         ax.set_title(task_title(task, n), fontsize=8)
         ax.set_xlabel("S% (100 held-out games)", fontsize=8)
@@ -620,8 +635,6 @@ def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
     best other method's (a maintained library's included), the paper's MAHGAC and the scripted
     reference; the curriculum row from Table 3; then what the committed runs cost. The README
     holds these lines as they are here (a test checks it)."""
-    from sb3_hgat.envs.scripted import ceiling
-
     runs = finished_runs(budget, results)
     seeds = sorted({run["seed"] for run in runs.values()} | {0, 1, 2})
 
@@ -651,10 +664,10 @@ def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
             baseline = s_percent(cells[leaders[0]], f" ({named})")
         ours = cells["hgatsac"]
         budget_of_cell = steps(cell_config("hgatsac", task, n, 0, budget)["timesteps"])
-        reference = 100 * ceiling(task, n, episodes=100)["success_rate"]
+        scripted = 100 * reference(task, n)["success_rate"]
         lines.append(
             f"| {task}, {n} | {s_percent(ours)} | {baseline} | {PAPER_TABLE1['hgatsac'][column][0]:.1f}"
-            f" | {reference:.1f} | {budget_of_cell} |"
+            f" | {scripted:.1f} | {budget_of_cell} |"
         )
     curricula, _ = table3_runs(runs, seeds)
     if curricula:
@@ -662,16 +675,12 @@ def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
         stage = steps(curriculum_stage_config(0, budget)["timesteps"])  # each stage half the N = 10 budget
         lines.append(
             f"| line, 5 → 10 (curriculum) | {mean_std([100 * r['success_rate'] for r in last])}{legacy(curricula)}"
-            f" | – | {PAPER_TABLE3['stage-10'][0]:.1f} | {100 * ceiling('line', 10, episodes=100)['success_rate']:.1f}"
+            f" | – | {PAPER_TABLE3['stage-10'][0]:.1f} | {100 * reference('line', 10)['success_rate']:.1f}"
             f" | {stage} + {stage} |"
         )
     costs = []
     for table in (1, 2, 3):
-        if table == 3:
-            counted = sum(table3_runs(runs, seeds), [])
-        else:
-            methods = table_methods(runs)
-            counted = [r for task, n in TABLE_CELLS[table] for a in methods for r in cell_runs(runs, a, task, n, seeds)]
+        counted = table_runs(table, runs, table_methods(runs), seeds)
         costs.append((sum(r["minutes"] for r in counted) / 60, len(counted)))
     (h1, n1), (h2, n2), (h3, n3) = costs
     lines += [
