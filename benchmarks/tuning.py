@@ -95,8 +95,20 @@ def open_study(
     return study
 
 
-def trials_to_go(study: optuna.Study, budget: str) -> int:
-    return max(0, STUDY_SIZES[budget]["trials"] - len(study.get_trials(deepcopy=False, states=FINISHED)))
+def existing_study(algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS) -> optuna.Study | None:
+    """``algo``'s study on the cell where it has begun, else None (nothing is created)."""
+    if not (study_folder(task, n_agents, budget, results) / "studies.log").is_file():
+        return None
+    storage = studies_storage(task, n_agents, budget, results)
+    if algo not in {summary.study_name for summary in optuna.get_all_study_summaries(storage)}:
+        return None
+    return open_study(algo, task, n_agents, budget, results, storage)
+
+
+def trials_to_go(algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS) -> int:
+    study = existing_study(algo, task, n_agents, budget, results)
+    finished = 0 if study is None else len(study.get_trials(deepcopy=False, states=FINISHED))
+    return max(0, STUDY_SIZES[budget]["trials"] - finished)
 
 
 def tune(algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS) -> str:
@@ -116,8 +128,8 @@ def tune(algo: str, task: str, n_agents: int, budget: str, results: Path = RESUL
 def report(algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS) -> Path | None:
     """Write the study's report and, once it has its size, ``tuned.yaml``: the best trial's values of
     the method's search space (what the tuned cells lay over the cell's settings)."""
-    study = open_study(algo, task, n_agents, budget, results)
-    if not study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+    study = existing_study(algo, task, n_agents, budget, results)
+    if study is None or not study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
         return None
     out = study_folder(task, n_agents, budget, results) / algo
     write_report(study, out)
@@ -136,7 +148,7 @@ def report(algo: str, task: str, n_agents: int, budget: str, results: Path = RES
         "provenance": provenance(),
     }
     (out / "study.json").write_text(json.dumps(record, indent=2))
-    if trials_to_go(study, budget) == 0:
+    if trials_to_go(algo, task, n_agents, budget, results) == 0:
         overrides = SPACES[algo](FixedTrial(study.best_params))
         (out / "tuned.yaml").write_text(yaml.safe_dump(overrides, sort_keys=False))
     return out
@@ -170,7 +182,7 @@ def main(argv: list[str] | None = None) -> None:
             out = report(algo, task, n, args.budget, args.results)
             print(f"{algo} on {task} {n}: " + (f"report in {out}" if out else "no completed trial yet"))
         return
-    to_go = {s: trials_to_go(open_study(*s, args.budget, args.results), args.budget) for s in studies}
+    to_go = {s: trials_to_go(*s, args.budget, args.results) for s in studies}
     print("trials to go: " + ", ".join(f"{algo} on {task}{n} {k}" for (algo, task, n), k in to_go.items()))
     if args.plan:
         todo = runs_to_go(

@@ -17,6 +17,9 @@ from sb3_hgat.provenance import has_provenance
 def test_every_method_gets_a_study_of_one_size_and_its_best_settings_become_a_tuned_row(tmp_path, capsys):
     results, runs = tmp_path / "results", tmp_path / "runs"
     argv = ["--budget", "smoke", "--methods", "sac", "maddpg", "--seeds", "0", "--workers", "2"]
+    tuning.main([*argv, "--plan", "--results", str(results), "--runs", str(runs)])
+    assert "trials to go: sac on navigation3 2, maddpg on navigation3 2" in capsys.readouterr().out
+    assert not results.exists()  # a plan creates no study
     tuning.main([*argv, "--results", str(results), "--runs", str(runs)])
     folder = results / "tuning" / "smoke" / "navigation3"
     size = tuning.STUDY_SIZES["smoke"]
