@@ -9,7 +9,8 @@ Every study searches its method's space (``sb3_hgat.tune.search_space.SPACES``) 
 shared settings (``benchmarks.paper.cell_config``: the task's recipe, what every row of the table
 gets) with the same size: ``STUDY_SIZES[budget]`` trials of as many agent-steps each, the same
 evaluations reported to the same pruner (median) and a TPE sampler of the same seed. Trials
-score on the validation games (seeds 20000+), never on the held-out games the table evaluates on.
+train on seeds 100+ and score on the validation games (seeds 20000+), apart from the table's
+training seeds and the held-out games it evaluates on.
 
 The studies live in one Optuna journal (``benchmarks/results/tuning/<budget>/<cell>/studies.log``, a
 study per method), so any number of processes can work on them and a study killed mid-way (a session's
@@ -47,6 +48,7 @@ STUDY_SIZES = {
     "laptop": {"trials": 10, "timesteps": 150_000, "n_evaluations": 4, "eval_episodes": 50},
 }
 PRUNER, SAMPLER, SAMPLER_SEED = "median", "tpe", 0
+TRIAL_SEED = 100  # trial k trains on seed 100 + k, apart from the table's seeds (0, 1, 2)
 CELLS = [("navigation", 3)]  # the cells studied (pursuit 4 too where the compute allows)
 
 
@@ -57,7 +59,7 @@ def study_folder(task: str, n_agents: int, budget: str, results: Path = RESULTS)
 def base_config(algo: str, task: str, n_agents: int, budget: str) -> dict:
     """The cell's shared settings with the study's budget a trial: what every trial starts from."""
     size = STUDY_SIZES[budget]
-    config = cell_config(algo, task, n_agents, 0, "smoke" if budget == "smoke" else "laptop")
+    config = cell_config(algo, task, n_agents, TRIAL_SEED, "smoke" if budget == "smoke" else "laptop")
     return dict(config, timesteps=size["timesteps"], eval_episodes=size["eval_episodes"])
 
 

@@ -35,6 +35,7 @@ def test_every_method_gets_a_study_of_one_size_and_its_best_settings_become_a_tu
         assert cell["settings"] == {k: v for k, v in expected.items() if k != "save_replay_buffer"}
         assert cell["tuned"] and has_provenance(cell)
         assert tuned["algorithm"]["learning_rate"] == study.best_params["learning_rate"]
+        assert study.user_attrs["base_config"]["seed"] == tuning.TRIAL_SEED != cell["seed"]
     assert "exploration_noise" in yaml.safe_load((folder / "maddpg" / "tuned.yaml").read_text())["algorithm"]
     capsys.readouterr()
     tuning.main([*argv, "--plan", "--results", str(results), "--runs", str(runs)])  # nothing left to run
