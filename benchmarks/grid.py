@@ -3,6 +3,7 @@
     python -m benchmarks.grid submit --table 1 --storage runs/grid.log [--budget laptop] [--methods ..] [--seeds ..]
     python -m benchmarks.grid work --storage runs/grid.log          # as many workers as you like, anywhere
     python -m benchmarks.grid collect --storage runs/grid.log       # the results where --aggregate-only reads them
+    python -m benchmarks.grid submit --tuned --storage runs/grid.log  # the tuned cells of finished studies
 
 ``submit`` puts every run of the grid that is neither finished nor queued into the study as a waiting
 trial. Each ``work`` process takes waiting trials one at a time (the storage hands each to one worker
@@ -160,13 +161,22 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
     parser.add_argument("--tasks", nargs="+", help="columns, as benchmarks.paper takes them; default: all")
+    parser.add_argument(
+        "--tuned", action="store_true", help="submit the tuned cells of the methods whose study has finished"
+    )
     parser.add_argument("--results", type=Path, default=RESULTS)
     parser.add_argument("--runs", type=Path, default=Path("runs"))
     args = parser.parse_args(argv)
     storage = grid_storage(args.storage)
     study = open_grid(storage, args.study_name)
     if args.command == "submit":
-        new = submit(study, grid(args.table, args.methods, args.seeds, args.budget, args.tasks), args.results)
+        if args.tuned:
+            from benchmarks.tuning import tuned_jobs
+
+            jobs = tuned_jobs(args.methods, args.seeds, args.budget, args.results)
+        else:
+            jobs = grid(args.table, args.methods, args.seeds, args.budget, args.tasks)
+        new = submit(study, jobs, args.results)
         print(f"queued {len(new)} runs: {', '.join(map(job_name, new)) or 'none'}")
     elif args.command == "work":
         finished = work(study, storage, args.results, args.runs)

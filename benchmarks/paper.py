@@ -133,10 +133,15 @@ def job_name(job: tuple) -> str:
     return run_name(algo, task, n_agents, seed) + ("-curriculum" if kind == "curriculum" else "")
 
 
+def tuning_folder(task: str, n_agents: int, budget: str, results: Path = RESULTS) -> Path:
+    """Where ``benchmarks.tuning`` writes a cell's study reports and each method's ``tuned.yaml``."""
+    return results / "tuning" / budget / f"{task}{n_agents}"
+
+
 def tuned_settings(algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS) -> dict[str, Any]:
     """What ``algo``'s study on the cell found (``benchmarks.tuning`` writes its ``tuned.yaml``):
     the best trial's values of the method's search space, laid over the cell's settings."""
-    path = results / "tuning" / budget / f"{task}{n_agents}" / algo / "tuned.yaml"
+    path = tuning_folder(task, n_agents, budget, results) / algo / "tuned.yaml"
     if not path.is_file():
         raise FileNotFoundError(
             f"{path} is missing: {algo}'s study on {task} {n_agents} has not finished (python -m benchmarks.tuning)"

@@ -12,12 +12,15 @@ evaluations reported to the same pruner (median) and a TPE sampler of the same s
 train on seeds 100+ and score on the validation games (seeds 20000+), apart from the table's
 training seeds and the held-out games it evaluates on.
 
-The studies live in one Optuna journal (``benchmarks/results/tuning/<budget>/<cell>/studies.log``, a
-study per method), so any number of processes can work on them and a study killed mid-way (a session's
-end) goes on where it stopped, losing only the trials that were running. A finished study writes
-its report (``sb3-hgat tune report``'s table and plots) and ``tuned.yaml``, the best trial's
-settings, which ``benchmarks.paper``'s tuned cells lay over the cell's settings
-(``tuned_<method>-<task><N>-seed<s>.json``, resumable as every cell is).
+The studies (``<cell>-<method>``) live in one Optuna storage: a journal file by default
+(``benchmarks/results/tuning/<budget>/studies.log``, any number of processes on one host), or
+``--storage postgresql://...`` for workers on many machines. Any number of workers can run the
+same command: each study's trials stop at its size exactly, and a study killed mid-way (a
+session's end) goes on where it stopped, losing only the trials that were running. A finished
+study writes its report (``sb3-hgat tune report``'s table and plots) and ``tuned.yaml``, the best
+trial's settings, into ``benchmarks/results/tuning/<budget>/<cell>/<method>/``; ``benchmarks.paper``'s
+tuned cells lay them over the cell's settings (``tuned_<method>-<task><N>-seed<s>.json``, resumable
+as every cell; ``python -m benchmarks.grid submit --tuned`` queues them for the grid's workers).
 """
 
 from __future__ import annotations
@@ -33,7 +36,16 @@ import yaml
 from optuna.storages import BaseStorage
 from optuna.trial import FixedTrial, TrialState
 
-from benchmarks.paper import METHODS, RESULTS, cell_config, finished_runs, job_name, run_cell, runs_to_go
+from benchmarks.paper import (
+    METHODS,
+    RESULTS,
+    cell_config,
+    finished_runs,
+    job_name,
+    run_cell,
+    runs_to_go,
+    tuning_folder,
+)
 from sb3_hgat.provenance import provenance
 from sb3_hgat.tune.objective import Objective
 from sb3_hgat.tune.report import write_report
@@ -52,8 +64,94 @@ TRIAL_SEED = 100  # trial k trains on seed 100 + k, apart from the table's seeds
 CELLS = [("navigation", 3)]  # the cells studied (pursuit 4 too where the compute allows)
 
 
-def study_folder(task: str, n_agents: int, budget: str, results: Path = RESULTS) -> Path:
-    return results / "tuning" / budget / f"{task}{n_agents}"
+class Studies:
+    """The equal-size studies of one budget, a study per method and cell, in one storage (``spec``:
+    a journal file, an SQLite file or a database URL; default the budget's journal file)."""
+
+    def __init__(self, budget: str, results: Path = RESULTS, spec: str | None = None) -> None:
+        if budget not in STUDY_SIZES:
+            raise ValueError(f"no study size for budget {budget!r}: one of {', '.join(STUDY_SIZES)}")
+        self.budget, self.results = budget, results
+        self.size = dict(STUDY_SIZES[budget], pruner=PRUNER, sampler=SAMPLER, sampler_seed=SAMPLER_SEED)
+        self.journal = spec is None
+        self.spec = str(results / "tuning" / budget / "studies.log") if spec is None else spec
+        self._storage: BaseStorage | None = None
+
+    @property
+    def storage(self) -> BaseStorage:
+        if self._storage is None:
+            self._storage = open_storage(self.spec)
+        return self._storage
+
+    def folder(self, task: str, n_agents: int) -> Path:
+        """Where a cell's reports and ``tuned.yaml`` go (``benchmarks.paper.tuned_settings`` reads them)."""
+        return tuning_folder(task, n_agents, self.budget, self.results)
+
+    def exists(self, algo: str, task: str, n_agents: int) -> bool:
+        if self.journal and not Path(self.spec).is_file():
+            return False  # no journal yet: open nothing, create nothing
+        return f"{task}{n_agents}-{algo}" in {s.study_name for s in optuna.get_all_study_summaries(self.storage)}
+
+    def open(self, algo: str, task: str, n_agents: int) -> optuna.Study:
+        """``algo``'s study on the cell, created with this budget's size; one of another size is refused."""
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            study = optuna.create_study(
+                storage=self.storage,
+                study_name=f"{task}{n_agents}-{algo}",
+                direction="maximize",
+                load_if_exists=True,
+                sampler=samplers(SAMPLER_SEED)[SAMPLER],
+                pruner=pruners()[PRUNER],
+            )
+        if "size" not in study.user_attrs:  # a new study
+            study.set_user_attr("base_config", base_config(algo, task, n_agents, self.budget))
+            study.set_user_attr("algo", algo)
+            study.set_user_attr("size", self.size)
+        elif study.user_attrs["size"] != self.size:
+            raise ValueError(
+                f"study {study.study_name!r} in {self.spec} was run with {study.user_attrs['size']}, not today's"
+                f" {self.size}: every method's study must have the same size (give it another storage to start over)"
+            )
+        return study
+
+    def trials_to_go(self, algo: str, task: str, n_agents: int) -> int:
+        """The trials the study still needs (all of them where it has not begun)."""
+        if not self.exists(algo, task, n_agents):
+            return self.size["trials"]
+        finished = self.open(algo, task, n_agents).get_trials(deepcopy=False, states=FINISHED)
+        return max(0, self.size["trials"] - len(finished))
+
+    def report(self, algo: str, task: str, n_agents: int) -> Path | None:
+        """Write the study's report and, once it has its size, ``tuned.yaml``: the best trial's values
+        of the method's search space (what the tuned cells lay over the cell's settings)."""
+        if not self.exists(algo, task, n_agents):
+            return None
+        study = self.open(algo, task, n_agents)
+        if not study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+            return None
+        out = self.folder(task, n_agents) / algo
+        write_report(study, out)
+        minutes = [t.duration.total_seconds() / 60 for t in study.get_trials(deepcopy=False, states=FINISHED)]
+        record = {
+            "algo": algo,
+            "task": task,
+            "n_agents": n_agents,
+            "budget": self.budget,
+            "size": study.user_attrs["size"],
+            "finished_trials": len(minutes),
+            "minutes": sum(minutes),
+            "best_trial": study.best_trial.number,
+            "best_score": study.best_value,
+            "best_params": study.best_params,
+            "provenance": provenance(),
+        }
+        (out / "study.json").write_text(json.dumps(record, indent=2))
+        if len(minutes) >= self.size["trials"]:
+            overrides = SPACES[algo](FixedTrial(study.best_params))
+            (out / "tuned.yaml").write_text(yaml.safe_dump(overrides, sort_keys=False))
+        return out
 
 
 def base_config(algo: str, task: str, n_agents: int, budget: str) -> dict:
@@ -63,97 +161,18 @@ def base_config(algo: str, task: str, n_agents: int, budget: str) -> dict:
     return dict(config, timesteps=size["timesteps"], eval_episodes=size["eval_episodes"])
 
 
-def studies_storage(task: str, n_agents: int, budget: str, results: Path = RESULTS) -> BaseStorage:
-    return open_storage(str(study_folder(task, n_agents, budget, results) / "studies.log"))
-
-
-def open_study(
-    algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS, storage: BaseStorage | None = None
-) -> optuna.Study:
-    """``algo``'s study on the cell, created with this budget's size; one of another size is refused."""
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    storage = storage or studies_storage(task, n_agents, budget, results)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-        study = optuna.create_study(
-            storage=storage,
-            study_name=algo,
-            direction="maximize",
-            load_if_exists=True,
-            sampler=samplers(SAMPLER_SEED)[SAMPLER],
-            pruner=pruners()[PRUNER],
-        )
-    size = dict(STUDY_SIZES[budget], pruner=PRUNER, sampler=SAMPLER, sampler_seed=SAMPLER_SEED)
-    if "size" not in study.user_attrs:  # a new study
-        study.set_user_attr("base_config", base_config(algo, task, n_agents, budget))
-        study.set_user_attr("algo", algo)
-        study.set_user_attr("size", size)
-    elif study.user_attrs["size"] != size:
-        raise ValueError(
-            f"study {study.study_name!r} in {study_folder(task, n_agents, budget, results)} was run with"
-            f" {study.user_attrs['size']}, not today's {size}: every method's study must have the same size"
-            " (move its studies.log away to start over)"
-        )
-    return study
-
-
-def existing_study(algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS) -> optuna.Study | None:
-    """``algo``'s study on the cell where it has begun, else None (nothing is created)."""
-    if not (study_folder(task, n_agents, budget, results) / "studies.log").is_file():
-        return None
-    storage = studies_storage(task, n_agents, budget, results)
-    if algo not in {summary.study_name for summary in optuna.get_all_study_summaries(storage)}:
-        return None
-    return open_study(algo, task, n_agents, budget, results, storage)
-
-
-def trials_to_go(algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS) -> int:
-    study = existing_study(algo, task, n_agents, budget, results)
-    finished = 0 if study is None else len(study.get_trials(deepcopy=False, states=FINISHED))
-    return max(0, STUDY_SIZES[budget]["trials"] - finished)
-
-
-def tune(algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS) -> str:
+def tune(algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS, spec: str | None = None) -> str:
     """Run ``algo``'s study to its size (in its own process: one torch thread), then write its report."""
     import torch
 
     torch.set_num_threads(1)
-    storage = studies_storage(task, n_agents, budget, results)
-    study = open_study(algo, task, n_agents, budget, results, storage)
-    size = STUDY_SIZES[budget]
-    objective = Objective(study.user_attrs["base_config"], algo, size["n_evaluations"])
-    run_worker(study, objective, size["trials"], size["trials"], storage=storage, log=lambda _: None)
-    report(algo, task, n_agents, budget, results)
+    studies = Studies(budget, results, spec)
+    study = studies.open(algo, task, n_agents)
+    objective = Objective(study.user_attrs["base_config"], algo, studies.size["n_evaluations"])
+    trials = studies.size["trials"]
+    run_worker(study, objective, trials, trials, storage=studies.storage, log=lambda _: None)
+    studies.report(algo, task, n_agents)
     return algo
-
-
-def report(algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS) -> Path | None:
-    """Write the study's report and, once it has its size, ``tuned.yaml``: the best trial's values of
-    the method's search space (what the tuned cells lay over the cell's settings)."""
-    study = existing_study(algo, task, n_agents, budget, results)
-    if study is None or not study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
-        return None
-    out = study_folder(task, n_agents, budget, results) / algo
-    write_report(study, out)
-    minutes = [t.duration.total_seconds() / 60 for t in study.get_trials(deepcopy=False, states=FINISHED)]
-    record = {
-        "algo": algo,
-        "task": task,
-        "n_agents": n_agents,
-        "budget": budget,
-        "size": study.user_attrs["size"],
-        "finished_trials": len(minutes),
-        "minutes": sum(minutes),
-        "best_trial": study.best_trial.number,
-        "best_score": study.best_value,
-        "best_params": study.best_params,
-        "provenance": provenance(),
-    }
-    (out / "study.json").write_text(json.dumps(record, indent=2))
-    if trials_to_go(algo, task, n_agents, budget, results) == 0:
-        overrides = SPACES[algo](FixedTrial(study.best_params))
-        (out / "tuned.yaml").write_text(yaml.safe_dump(overrides, sort_keys=False))
-    return out
 
 
 def tuned_jobs(methods: list[str], seeds: list[int], budget: str, results: Path = RESULTS) -> list[tuple]:
@@ -162,7 +181,7 @@ def tuned_jobs(methods: list[str], seeds: list[int], budget: str, results: Path 
         (algo, task, n, seed, budget, "tuned")
         for task, n in CELLS
         for algo in methods
-        if (study_folder(task, n, budget, results) / algo / "tuned.yaml").is_file()
+        if (Studies(budget, results).folder(task, n) / algo / "tuned.yaml").is_file()
         for seed in seeds
     ]
 
@@ -173,31 +192,32 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--budget", default="laptop", choices=list(STUDY_SIZES))
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="the tuned cells' seeds")
     parser.add_argument("--workers", type=int, default=2, help="studies (then runs) at a time, one torch thread each")
+    parser.add_argument("--storage", help="the studies' storage (default: the budget's journal file under --results)")
     parser.add_argument("--plan", action="store_true", help="only list the trials and tuned runs to go")
     parser.add_argument("--report-only", action="store_true", help="only write the studies' reports")
     parser.add_argument("--results", type=Path, default=RESULTS)
     parser.add_argument("--runs", type=Path, default=Path("runs"))
     args = parser.parse_args(argv)
-    studies = [(algo, task, n) for task, n in CELLS for algo in args.methods]
+    studies = Studies(args.budget, args.results, args.storage)
+    cells = [(algo, task, n) for task, n in CELLS for algo in args.methods]
     if args.report_only:
-        for algo, task, n in studies:
-            out = report(algo, task, n, args.budget, args.results)
+        for algo, task, n in cells:
+            out = studies.report(algo, task, n)
             print(f"{algo} on {task} {n}: " + (f"report in {out}" if out else "no completed trial yet"))
         return
-    to_go = {s: trials_to_go(*s, args.budget, args.results) for s in studies}
+    to_go = {cell: studies.trials_to_go(*cell) for cell in cells}
     print("trials to go: " + ", ".join(f"{algo} on {task}{n} {k}" for (algo, task, n), k in to_go.items()))
     if args.plan:
-        todo = runs_to_go(
-            tuned_jobs(args.methods, args.seeds, args.budget, args.results), finished_runs(args.budget, args.results)
-        )
+        jobs = tuned_jobs(args.methods, args.seeds, args.budget, args.results)
+        todo = runs_to_go(jobs, finished_runs(args.budget, args.results))
         print(f"tuned runs to go (of finished studies): {', '.join(map(job_name, todo)) or 'none'}")
         return
     with ProcessPoolExecutor(max(1, args.workers)) as pool:
-        futures = [pool.submit(tune, *s, args.budget, args.results) for s, k in to_go.items() if k]
+        futures = [pool.submit(tune, *cell, args.budget, args.results, args.storage) for cell, k in to_go.items() if k]
         for future in futures:
             print(f"study of {future.result()} finished", flush=True)
-        for algo, task, n in studies:  # a study finished elsewhere (another worker) has its report too
-            report(algo, task, n, args.budget, args.results)
+        for cell in cells:  # a study finished by another worker has its report too
+            studies.report(*cell)
         jobs = tuned_jobs(args.methods, args.seeds, args.budget, args.results)
         todo = runs_to_go(jobs, finished_runs(args.budget, args.results))
         for future in [pool.submit(run_cell, job, args.results, args.runs) for job in todo]:

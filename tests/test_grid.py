@@ -70,3 +70,12 @@ def test_submit_queues_a_run_of_unknown_code_again_and_not_one_of_todays(tmp_pat
     jobs = grid(1, ["sac"], [0, 1], "smoke", ["navigation3"])
     assert [job[3] for job in submit(study, jobs, tmp_path / "results")] == [0]
     assert submit(study, jobs, tmp_path / "results") == []  # queued once
+
+
+def test_submit_tuned_queues_the_tuned_cells_of_the_methods_whose_study_finished(tmp_path, capsys):
+    folder = tmp_path / "results" / "tuning" / "smoke" / "navigation3" / "sac"
+    folder.mkdir(parents=True)
+    (folder / "tuned.yaml").write_text("algorithm:\n  learning_rate: 0.002\n")
+    argv = ["submit", "--tuned", "--budget", "smoke", "--seeds", "0", "1", "--storage", str(tmp_path / "g.log")]
+    main([*argv, "--results", str(tmp_path / "results")])
+    assert "queued 2 runs: tuned_sac-navigation3-seed0, tuned_sac-navigation3-seed1" in capsys.readouterr().out

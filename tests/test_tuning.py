@@ -23,8 +23,9 @@ def test_every_method_gets_a_study_of_one_size_and_its_best_settings_become_a_tu
     tuning.main([*argv, "--results", str(results), "--runs", str(runs)])
     folder = results / "tuning" / "smoke" / "navigation3"
     size = tuning.STUDY_SIZES["smoke"]
+    studies = tuning.Studies("smoke", results)
     for algo in ("sac", "maddpg"):
-        study = tuning.open_study(algo, "navigation", 3, "smoke", results)
+        study = studies.open(algo, "navigation", 3)
         assert len(study.trials) == size["trials"] and study.user_attrs["size"]["timesteps"] == size["timesteps"]
         record = json.loads((folder / algo / "study.json").read_text())
         assert record["finished_trials"] == size["trials"] and record["provenance"]["commit"]
@@ -47,10 +48,10 @@ def test_every_method_gets_a_study_of_one_size_and_its_best_settings_become_a_tu
 
 
 def test_a_study_of_another_size_is_refused_with_what_to_do(tmp_path, monkeypatch):
-    tuning.open_study("sac", "navigation", 3, "smoke", tmp_path)
+    tuning.Studies("smoke", tmp_path).open("sac", "navigation", 3)
     monkeypatch.setitem(tuning.STUDY_SIZES, "smoke", dict(tuning.STUDY_SIZES["smoke"], trials=3))
     with pytest.raises(ValueError, match="every method's study must have the same size"):
-        tuning.open_study("sac", "navigation", 3, "smoke", tmp_path)
+        tuning.Studies("smoke", tmp_path).open("sac", "navigation", 3)
 
 
 def test_a_tuned_cell_without_its_study_says_which_study_to_run(tmp_path):
