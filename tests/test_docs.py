@@ -65,6 +65,10 @@ TINY = {  # the first command a line starts with applies
     "sb3-hgat curriculum": ([], "--timesteps-per-stage 300 --eval-freq 150 --eval-episodes 2"),
     "sb3-hgat tune": ([(r"--n-trials \d+", "--n-trials 2")], "--timesteps 300 --n-evaluations 1 --eval-episodes 2"),
     "python -m benchmarks.paper": ([], "--budget smoke --seeds 0 --workers 1 --results results --runs runs"),
+    "python -m benchmarks.tuning": (
+        [],
+        "--budget smoke --methods sac --seeds 0 --workers 1 --results results --runs runs",
+    ),
 }
 
 
