@@ -94,36 +94,22 @@ def budgets_plot(task: str, n: int, results: Path = RESULTS) -> Any:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from benchmarks.plots import draw_references, draw_seeds, robust_ylim, task_title
+    from benchmarks.plots import curve_colours, draw_curve_column, finish_curve_figure, task_title
 
     runs = {budget: finished_runs(budget, results) for budget in BUDGETS}
     seeds = sorted({run["seed"] for found in runs.values() for run in found.values()} | {0})
     methods = list(dict.fromkeys(m for budget in BUDGETS for m in table_methods(runs[budget])))
-    colours = {algo: plt.cm.tab20((2 * i) % 20 + (2 * i) // 20 % 2) for i, algo in enumerate(methods)}  # dark first
+    labels = [NAMES[algo] for algo in methods]
+    colours = curve_colours(labels)
     fig, axes = plt.subplots(2, len(BUDGETS), figsize=(10, 6.4), squeeze=False)
     scripted = 100 * reference(task, n)["success_rate"]
     paper = PAPER_TABLE1["hgatsac"][TABLE_CELLS[1].index((task, n))][0]
     for column, budget in enumerate(BUDGETS):
-        returns = []
-        for algo in methods:
-            histories = [r["history"] for r in cell_runs(runs[budget], algo, task, n, seeds)]
-            draw_seeds(axes[0, column], histories, "success_rate", 100, colours[algo], NAMES[algo])
-            returns.append(draw_seeds(axes[1, column], histories, "mean_return", 1, colours[algo], NAMES[algo]))
-        robust_ylim(axes[1, column], returns)
-        draw_references(axes[0, column], paper, scripted)
+        curves = {NAMES[a]: [r["history"] for r in cell_runs(runs[budget], a, task, n, seeds)] for a in methods}
+        title = f"{task_title(task, n)}: {budget} budget"
+        draw_curve_column(axes, column, curves, colours, paper, scripted, title)
         axes[0, column].axhline(100 * THRESHOLD, color="grey", lw=0.6, alpha=0.5)
-        axes[0, column].set_ylim(-2, 102)
-        axes[0, column].set_title(f"{task_title(task, n)}: {budget} budget", fontsize=9)
-        axes[1, column].set_xlabel("agent-steps (M)")
-    axes[0, 0].set_ylabel("S% (mean over seeds, range shaded)")
-    axes[1, 0].set_ylabel("mean return")
-    drawn = {
-        line.get_label(): line for ax in axes[0] for line in ax.get_lines() if not line.get_label().startswith("_")
-    }
-    fig.tight_layout()
-    if drawn:
-        fig.legend(list(drawn.values()), list(drawn), loc="lower center", ncol=min(len(drawn), 5), fontsize=7)
-        fig.subplots_adjust(bottom=0.12 + 0.03 * ((len(drawn) - 1) // 5))
+    finish_curve_figure(fig, axes, labels)
     fig.savefig(results / f"budgets_{task}{n}.png", dpi=100)
     return fig
 

@@ -534,7 +534,7 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from benchmarks.plots import draw_references, draw_seeds, robust_ylim, task_title
+    from benchmarks.plots import curve_colours, draw_curve_column, finish_curve_figure, task_title
 
     runs = finished_runs(budget, results)
     panels: dict[tuple[str, int], dict[str, list[list[dict]]]] = {}
@@ -556,32 +556,15 @@ def plot(table: int, methods: list[str], seeds: list[int], budget: str, tasks: l
             figure = paper["hgatsac"][TABLE_CELLS[table].index((task, n))]
             paper_s[task, n] = figure[0] if isinstance(figure, tuple) else figure
     labels = list(dict.fromkeys(label for curves_by_label in panels.values() for label in curves_by_label))
-    colours = {label: f"C{i}" for i, label in enumerate(labels)}
+    colours = curve_colours(labels)
     fig, axes = plt.subplots(2, len(panels), figsize=(3.4 * max(len(panels), 1.5), 5.8), squeeze=False)
     for column, ((task, n), curves_by_label) in enumerate(panels.items()):
-        returns = []
-        for label, curves in curves_by_label.items():
-            draw_seeds(axes[0, column], curves, "success_rate", 100, colours[label], label)
-            returns.append(draw_seeds(axes[1, column], curves, "mean_return", 1, colours[label], label))
-        robust_ylim(axes[1, column], returns)
         scripted = 100 * reference(task, n)["success_rate"]
-        draw_references(axes[0, column], paper_s[task, n], scripted)
+        draw_curve_column(axes, column, curves_by_label, colours, paper_s[task, n], scripted, task_title(task, n))
         if table == 3 and curricula:  # where the team grows
             for row in (0, 1):
                 axes[row, column].axvline(curricula[0]["curriculum"]["stages"][0]["timesteps"] / 1e6, ls=":", c="grey")
-        axes[0, column].set_ylim(-2, 102)
-        axes[0, column].set_title(task_title(task, n), fontsize=9)
-        axes[1, column].set_xlabel("agent-steps (M)")
-    axes[0, 0].set_ylabel("S% (mean over seeds, range shaded)")
-    axes[1, 0].set_ylabel("mean return")
-    drawn = {
-        line.get_label(): line for ax in axes[0] for line in ax.get_lines() if not line.get_label().startswith("_")
-    }
-    fig.tight_layout()
-    if drawn:  # one legend for every panel, in the methods' order, then the markers, below them
-        order = [label for label in labels if label in drawn] + [k for k in drawn if k not in colours]
-        fig.legend([drawn[label] for label in order], order, loc="lower center", ncol=min(len(order), 5), fontsize=7)
-        fig.subplots_adjust(bottom=0.13 + 0.035 * ((len(order) - 1) // 5))
+    finish_curve_figure(fig, axes, labels)
     fig.savefig(results / f"{table_stem(table, budget)}.png", dpi=110)
     return fig
 
