@@ -9,14 +9,18 @@ from __future__ import annotations
 
 import json
 import subprocess
+from fnmatch import fnmatch
 from pathlib import Path
 from typing import Any
 
 RESULTS = Path(__file__).parent / "results"
 HEADLINES = ("paper_table1.md", "paper_table2.md", "paper_table3.md", "tasks.md")
-SUPERSEDED = {
-    "superseded/dgn_entity_attention": "the old DGN, which attended over its own observation's entities only "
+SUPERSEDED = {  # file patterns (fnmatch) and why their results no longer measure today's code
+    "superseded/dgn_entity_attention/*": "the old DGN, which attended over its own observation's entities only "
     "(no teammates); replaced by DGN as Jiang et al. built it (a convolution over the nearest teammates)",
+    "tune_*/*": "studies whose trials were scored on the held-out games, over HGATSAC's own settings; replaced by"
+    " `benchmarks.tuning`'s studies of equal size on the validation games (`tuning/`)",
+    "tuned_maac_navigation3.json": "MAAC re-run with the best trial of such a study (`tune_nav3_maac/`)",
 }
 
 
@@ -75,7 +79,7 @@ def index_rows() -> list[str]:
         data = json.loads(path.read_text()) if path.suffix == ".json" else None
         facts = recorded(data)
         date, commit = committed(path)
-        old = next((why for prefix, why in SUPERSEDED.items() if relative.startswith(prefix)), "")
+        old = next((why for pattern, why in SUPERSEDED.items() if fnmatch(relative, pattern)), "")
         command = facts.get("command", "–").replace("|", "\\|")
         rows.append(
             f"| [{relative}]({relative}) | {command[:90]} | {date} {commit} | {facts.get('cpu', '–')} "
@@ -114,7 +118,7 @@ def build() -> str:
             "",
         ]
     parts += ["## Superseded results", ""]
-    parts += [f"- `{prefix}/`: {why}." for prefix, why in SUPERSEDED.items()]
+    parts += [f"- `{pattern}`: {why}." for pattern, why in SUPERSEDED.items()]
     parts += [
         "- Cells marked † in the tables come from runs that predate the per-run record of commit and",
         "  settings; their code version is not known, and they are to be re-run.",
