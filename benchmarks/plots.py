@@ -38,7 +38,7 @@ def draw_seeds(
     return values.mean(0)
 
 
-def robust_ylim(ax: Any, curves: list[np.ndarray]) -> None:
+def robust_ylim(ax: Any, curves: list[np.ndarray | None]) -> None:
     """Y limits that keep the curves' last 95 % in view: one method's first evaluations far below
     the rest (MADDPG's returns at 15 agents) would flatten every other curve."""
     drawn = [c for c in curves if c is not None and c.size]

@@ -30,6 +30,7 @@ import json
 import warnings
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import optuna
 import yaml
@@ -72,7 +73,7 @@ class Studies:
         if budget not in STUDY_SIZES:
             raise ValueError(f"no study size for budget {budget!r}: one of {', '.join(STUDY_SIZES)}")
         self.budget, self.results = budget, results
-        self.size = dict(STUDY_SIZES[budget], pruner=PRUNER, sampler=SAMPLER, sampler_seed=SAMPLER_SEED)
+        self.size: dict[str, Any] = dict(STUDY_SIZES[budget], pruner=PRUNER, sampler=SAMPLER, sampler_seed=SAMPLER_SEED)
         self.journal = spec is None
         self.spec = str(results / "tuning" / budget / "studies.log") if spec is None else spec
         self._storage: BaseStorage | None = None
@@ -133,14 +134,15 @@ class Studies:
             return None
         out = self.folder(task, n_agents) / algo
         write_report(study, out)
-        minutes = [t.duration.total_seconds() / 60 for t in study.get_trials(deepcopy=False, states=FINISHED)]
+        finished = study.get_trials(deepcopy=False, states=FINISHED)
+        minutes = [t.duration.total_seconds() / 60 for t in finished if t.duration is not None]
         record = {
             "algo": algo,
             "task": task,
             "n_agents": n_agents,
             "budget": self.budget,
             "size": study.user_attrs["size"],
-            "finished_trials": len(minutes),
+            "finished_trials": len(finished),
             "minutes": sum(minutes),
             "best_trial": study.best_trial.number,
             "best_score": study.best_value,
@@ -148,7 +150,7 @@ class Studies:
             "provenance": provenance(),
         }
         (out / "study.json").write_text(json.dumps(record, indent=2))
-        if len(minutes) >= self.size["trials"]:
+        if len(finished) >= self.size["trials"]:
             overrides = SPACES[algo](FixedTrial(study.best_params))
             (out / "tuned.yaml").write_text(yaml.safe_dump(overrides, sort_keys=False))
         return out
