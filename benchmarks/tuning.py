@@ -183,7 +183,7 @@ def tuned_jobs(methods: list[str], seeds: list[int], budget: str, results: Path 
         (algo, task, n, seed, budget, "tuned")
         for task, n in CELLS
         for algo in methods
-        if (Studies(budget, results).folder(task, n) / algo / "tuned.yaml").is_file()
+        if (tuning_folder(task, n, budget, results) / algo / "tuned.yaml").is_file()
         for seed in seeds
     ]
 
