@@ -67,10 +67,14 @@ def test_a_two_trial_study_writes_best_yaml_that_train_takes(tmp_path, base_yaml
     for name in ("report.md", "history.png", "best.yaml"):
         assert (out / name).is_file(), name
     header, *rows = [line.split(" | ") for line in (out / "report.md").read_text().splitlines() if line[:2] == "| "]
-    minutes = {t.number: t.duration.total_seconds() / 60 for t in trials if t.state == TrialState.COMPLETE}
-    assert header[:3] == ["| trial", "score", "minutes"] and len(rows) == len(minutes) > 0
-    for row in rows:  # each trial's wall-clock, for S% per minute
-        assert float(row[2]) == pytest.approx(minutes[int(row[0][2:])], abs=0.05)
+    complete = {t.number: t for t in trials if t.state == TrialState.COMPLETE}
+    assert header[:5] == ["| trial", "score", "S%", "return", "minutes"] and len(rows) == len(complete) > 0
+    for row in rows:  # each trial's last evaluation and wall-clock, for S% per minute
+        trial = complete[int(row[0][2:])]
+        assert float(row[2]) == pytest.approx(100 * trial.user_attrs["success_rate"], abs=0.5)
+        assert float(row[3]) == pytest.approx(trial.user_attrs["mean_return"], abs=0.005)
+        assert trial.value == pytest.approx(score_of(trial.user_attrs["success_rate"], trial.user_attrs["mean_return"]))
+        assert float(row[4]) == pytest.approx(trial.duration.total_seconds() / 60, abs=0.05)
     best = yaml.safe_load((out / "best.yaml").read_text())
     assert best["task"] == "navigation" and "hops" in best["algorithm"]["policy_kwargs"]["features_extractor_kwargs"]
     argv = [
@@ -94,6 +98,12 @@ def test_every_baseline_is_tuned_the_same_way(tmp_path, base_yaml, algo):
     study, trials = finished(storage, algo)
     assert len(trials) == 1 and ("embed_dim" in trials[0].params) == (algo in ("maac", "g2anet", "dgn"))
     assert study.user_attrs["base_config"]["algo"] == algo
+
+
+def score_of(success_rate, mean_return):
+    import math
+
+    return success_rate + 1e-4 * math.tanh(mean_return / 100)
 
 
 def make_study(tmp_path, pruner=None):

@@ -28,9 +28,13 @@ class TrialEvalCallback(TeamEvalCallback):
         self.pruned = False
 
     def report_last(self) -> float:
-        """Report the latest evaluation's score to the trial, at this step."""
-        value = score(self.history[-1][1])
+        """Report the latest evaluation's score to the trial, at this step; keep its success rate and
+        return on the trial (the score alone hides the return where no game succeeds)."""
+        last = self.history[-1][1]
+        value = score(last)
         self.trial.report(value, self.num_timesteps)
+        self.trial.set_user_attr("success_rate", float(last.success_rate))
+        self.trial.set_user_attr("mean_return", float(last.mean_return))
         return value
 
     def _on_event(self) -> bool:

@@ -43,12 +43,17 @@ def write_report(study: optuna.Study, out: Path, top: int = 10) -> list[str]:
         "",
         "Trials: " + ", ".join(f"{n} {name.lower()}" for name, n in counts.items() if n),
         "",
-        "| trial | score | minutes | " + " | ".join(params) + " |",
-        "|---" * (len(params) + 3) + "|",
+        "| trial | score | S% | return | minutes | " + " | ".join(params) + " |",
+        "|---" * (len(params) + 5) + "|",
     ]
     for t in complete[:top]:
         minutes = t.duration.total_seconds() / 60
-        cells = [f"{t.value:.4f}", f"{minutes:.1f}", *(str(t.params.get(p, "")) for p in params)]
+        s_percent, mean_return = t.user_attrs.get("success_rate"), t.user_attrs.get("mean_return")
+        measured = [
+            "–" if s_percent is None else f"{100 * s_percent:.0f}",
+            "–" if mean_return is None else f"{mean_return:.2f}",
+        ]
+        cells = [f"{t.value:.4g}", *measured, f"{minutes:.1f}", *(str(t.params.get(p, "")) for p in params)]
         lines.append(f"| {t.number} | " + " | ".join(cells) + " |")
     failed = study.get_trials(deepcopy=False, states=(TrialState.FAIL,))
     if failed:
