@@ -610,8 +610,8 @@ def glance(methods: list[str], budget: str, results: Path) -> Any:
 
 
 def short_name(algo: str) -> str:
-    """A method's name in a table cell: "SAC", "MAPPO (BenchMARL)"."""
-    return NAMES[algo] if algo in BENCHMARL_METHODS else NAMES[algo].split(" (")[0]
+    """A method's name in a table cell: "SAC", "MAPPO (BenchMARL)", "MADDPG (tuned)"."""
+    return NAMES[algo] if algo in BENCHMARL_METHODS + TUNED_METHODS else NAMES[algo].split(" (")[0]
 
 
 def steps(timesteps: int) -> str:
