@@ -32,9 +32,11 @@ def test_the_papers_tasks_are_registered_with_their_team_sizes():
 def test_a_registered_task_of_ones_own_trains_evaluates_and_transfers(rendezvous, tmp_path):
     env = make_vec_env("rendezvous", n_agents=3, n_envs=4, seed=0)
     model = HGATSAC("MlpPolicy", env, policy_kwargs=TINY, learning_starts=300, batch_size=96, gamma=0.9, seed=0)
-    before = evaluate(model, make_vec_env("rendezvous", 3, n_envs=4, seed=10_000), 8).mean_return
+    # 32 games: the return of 8 moved by about as much as the learning between runs whose only
+    # difference was PYTHONHASHSEED (an ordering that depends on it is not found yet: see the note)
+    before = evaluate(model, make_vec_env("rendezvous", 3, n_envs=4, seed=10_000), 32).mean_return
     model.learn(9_000)
-    after = evaluate(model, make_vec_env("rendezvous", 3, n_envs=4, seed=10_000), 8).mean_return
+    after = evaluate(model, make_vec_env("rendezvous", 3, n_envs=4, seed=10_000), 32).mean_return
     assert after > before  # it learns to gather
     model.save(tmp_path / "rendezvous3")
     bigger = make_vec_env("rendezvous", n_agents=5, n_envs=2, seed=0)
