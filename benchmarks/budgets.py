@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from benchmarks.paper import (
     NAMES,
@@ -48,10 +48,23 @@ def parse_cell(name: str) -> tuple[str, int]:
     return cells[name]
 
 
-def budgets_markdown(task: str, n: int, results: Path = RESULTS) -> str:
+class BudgetRuns(NamedTuple):
+    """Both budgets' finished runs, read once for the page and its figure."""
+
+    runs: dict[str, dict[str, dict]]
+    seeds: list[int]
+    methods: list[str]
+
+
+def budget_runs(results: Path = RESULTS) -> BudgetRuns:
     runs = {budget: finished_runs(budget, results) for budget in BUDGETS}
     seeds = sorted({run["seed"] for found in runs.values() for run in found.values()} | {0})
     methods = list(dict.fromkeys(m for budget in BUDGETS for m in table_methods(runs[budget])))
+    return BudgetRuns(runs, seeds, methods)
+
+
+def budgets_markdown(task: str, n: int, found_runs: BudgetRuns) -> str:
+    runs, seeds, methods = found_runs
     column = TABLE_CELLS[1].index((task, n))
     agent_steps = {budget: steps(cell_config("hgatsac", task, n, 0, budget)["timesteps"]) for budget in BUDGETS}
     header = " | ".join(f"{b} ({agent_steps[b]}): S% / first ≥ {THRESHOLD:.0%} per seed" for b in BUDGETS)
@@ -87,7 +100,7 @@ def budgets_markdown(task: str, n: int, results: Path = RESULTS) -> str:
     return "\n".join(lines)
 
 
-def budgets_plot(task: str, n: int, results: Path = RESULTS) -> Any:
+def budgets_plot(task: str, n: int, found_runs: BudgetRuns, results: Path = RESULTS) -> Any:
     """S% and return against agent-steps, a column per budget, a colour per method in both."""
     import matplotlib
 
@@ -96,9 +109,7 @@ def budgets_plot(task: str, n: int, results: Path = RESULTS) -> Any:
 
     from benchmarks.plots import curve_colours, draw_curve_column, finish_curve_figure, task_title
 
-    runs = {budget: finished_runs(budget, results) for budget in BUDGETS}
-    seeds = sorted({run["seed"] for found in runs.values() for run in found.values()} | {0})
-    methods = list(dict.fromkeys(m for budget in BUDGETS for m in table_methods(runs[budget])))
+    runs, seeds, methods = found_runs
     labels = [NAMES[algo] for algo in methods]
     colours = curve_colours(labels)
     fig, axes = plt.subplots(2, len(BUDGETS), figsize=(10, 6.4), squeeze=False)
@@ -123,11 +134,12 @@ def main(argv: list[str] | None = None) -> None:
         task, n = parse_cell(args.cell)
     except ValueError as error:
         parser.error(str(error))
-    text = budgets_markdown(task, n, args.results)
+    found_runs = budget_runs(args.results)
+    text = budgets_markdown(task, n, found_runs)
     (args.results / f"budgets_{task}{n}.md").write_text(text)
     import matplotlib.pyplot as plt
 
-    plt.close(budgets_plot(task, n, args.results))
+    plt.close(budgets_plot(task, n, found_runs, args.results))
     print(text)
 
 
