@@ -48,6 +48,7 @@ from benchmarks.paper import (
     tuning_folder,
 )
 from sb3_hgat.provenance import provenance
+from sb3_hgat.tune.cli import open_study
 from sb3_hgat.tune.objective import Objective
 from sb3_hgat.tune.report import write_report
 from sb3_hgat.tune.search_space import SPACES
@@ -98,14 +99,8 @@ class Studies:
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            study = optuna.create_study(
-                storage=self.storage,
-                study_name=f"{task}{n_agents}-{algo}",
-                direction="maximize",
-                load_if_exists=True,
-                sampler=samplers(SAMPLER_SEED)[SAMPLER],
-                pruner=pruners()[PRUNER],
-            )
+            name, sampler, pruner = f"{task}{n_agents}-{algo}", samplers(SAMPLER_SEED)[SAMPLER], pruners()[PRUNER]
+            study = open_study(self.storage, name, create=True, sampler=sampler, pruner=pruner)  # sb3-hgat tune's
         if "size" not in study.user_attrs:  # a new study
             study.set_user_attr("base_config", base_config(algo, task, n_agents, self.budget))
             study.set_user_attr("algo", algo)
