@@ -100,7 +100,9 @@ class Studies:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
             name, sampler, pruner = f"{task}{n_agents}-{algo}", samplers(SAMPLER_SEED)[SAMPLER], pruners()[PRUNER]
-            study = open_study(self.storage, name, create=True, sampler=sampler, pruner=pruner)  # sb3-hgat tune's
+            # sb3-hgat tune's; an existing study is loaded (creating it again appends to a journal)
+            create = not self.exists(algo, task, n_agents)
+            study = open_study(self.storage, name, create=create, sampler=sampler, pruner=pruner)
         if "size" not in study.user_attrs:  # a new study
             study.set_user_attr("base_config", base_config(algo, task, n_agents, self.budget))
             study.set_user_attr("algo", algo)
