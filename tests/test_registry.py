@@ -32,8 +32,6 @@ def test_the_papers_tasks_are_registered_with_their_team_sizes():
 def test_a_registered_task_of_ones_own_trains_evaluates_and_transfers(rendezvous, tmp_path):
     env = make_vec_env("rendezvous", n_agents=3, n_envs=4, seed=0)
     model = HGATSAC("MlpPolicy", env, policy_kwargs=TINY, learning_starts=300, batch_size=96, gamma=0.9, seed=0)
-    # 32 games: the return of 8 moved by about as much as the learning between runs whose only
-    # difference was PYTHONHASHSEED (an ordering that depends on it is not found yet: see the note)
     before = evaluate(model, make_vec_env("rendezvous", 3, n_envs=4, seed=10_000), 32).mean_return
     model.learn(9_000)
     after = evaluate(model, make_vec_env("rendezvous", 3, n_envs=4, seed=10_000), 32).mean_return
@@ -42,6 +40,14 @@ def test_a_registered_task_of_ones_own_trains_evaluates_and_transfers(rendezvous
     bigger = make_vec_env("rendezvous", n_agents=5, n_envs=2, seed=0)
     moved = HGATSAC.load(tmp_path / "rendezvous3", env=bigger)  # the same weights on more agents
     assert moved.predict(bigger.reset(), deterministic=True)[0].shape == (10, 2)
+
+
+def test_a_registered_task_replays_the_same_games_from_the_same_seeds(rendezvous):
+    """Past the first reset too: the VecEnv resets a finished game without a seed, so an env that
+    drew fresh entropy there (as the example once did) made every seeded run of it unrepeatable."""
+    model = HGATSAC("MlpPolicy", make_vec_env("rendezvous", 3, n_envs=2, seed=0), policy_kwargs=TINY, seed=0)
+    first, again = (evaluate(model, make_vec_env("rendezvous", 3, n_envs=2, seed=10_000), 6) for _ in range(2))
+    assert (first.mean_return, first.return_std) == (again.mean_return, again.return_std)
 
 
 def test_bad_registrations_and_names_say_what_to_do(rendezvous):

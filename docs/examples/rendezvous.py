@@ -32,6 +32,7 @@ class Rendezvous(ParallelEnv):
         self.max_cycles = max_cycles
         # self: own position (2); group "others": each teammate's relative position, all visible
         self.layout = EntityLayout(self_dim=2, groups=(EntityGroup("others", n_agents - 1, 2),))
+        self.rng = np.random.default_rng()
 
     @functools.cache  # noqa: B019 (one space per agent, as PettingZoo recommends)
     def observation_space(self, agent: str) -> GraphBox:
@@ -42,7 +43,8 @@ class Rendezvous(ParallelEnv):
         return Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
-        self.rng = np.random.default_rng(seed)
+        if seed is not None:  # a reset without a seed goes on with the seeded stream, as gymnasium's do
+            self.rng = np.random.default_rng(seed)
         self.agents = list(self.possible_agents)
         self.positions = self.rng.uniform(-1.0, 1.0, size=(len(self.agents), 2))
         self.steps = 0
