@@ -54,9 +54,16 @@ NAMES |= {"sac": "SAC (SB3, shared)", "ppo": "PPO (SB3, shared)"}
 # a maintained library's own algorithms on the same cells (benchmarks.benchmarl_baselines runs them)
 BENCHMARL_METHODS = ("benchmarl_mappo", "benchmarl_masac", "benchmarl_maddpg", "benchmarl_ippo")
 NAMES |= {m: f"{m.removeprefix('benchmarl_').upper()} (BenchMARL)" for m in BENCHMARL_METHODS}
+
+
+def tuned_name(algo: str) -> str:
+    """The row of ``algo`` with its study's best settings (Table 1's "(tuned)" rows)."""
+    return f"tuned_{algo}"
+
+
 # each method with the best settings of its study of equal size (benchmarks.tuning runs both)
-TUNED_METHODS = tuple(f"tuned_{m}" for m in METHODS)
-NAMES |= {f"tuned_{m}": f"{NAMES[m].split(' (')[0]} (tuned)" for m in METHODS}
+TUNED_METHODS = tuple(map(tuned_name, METHODS))
+NAMES |= {tuned_name(m): f"{NAMES[m].split(' (')[0]} (tuned)" for m in METHODS}
 TABLE_CELLS = {
     1: [("navigation", 3), ("line", 5), ("polygon", 4), ("pursuit", 4)],
     2: [("navigation", 3), ("navigation", 7), ("navigation", 11), ("navigation", 15)],
@@ -129,7 +136,7 @@ def run_name(algo: str, task: str, n_agents: int, seed: int) -> str:
 def job_name(job: tuple) -> str:
     algo, task, n_agents, seed, _, kind = job
     if kind == "tuned":  # a row of its own: the method with its study's best settings
-        return run_name(f"tuned_{algo}", task, n_agents, seed)
+        return run_name(tuned_name(algo), task, n_agents, seed)
     return run_name(algo, task, n_agents, seed) + ("-curriculum" if kind == "curriculum" else "")
 
 
@@ -610,8 +617,9 @@ def glance(methods: list[str], budget: str, results: Path) -> Any:
 
 
 def short_name(algo: str) -> str:
-    """A method's name in a table cell: "SAC", "MAPPO (BenchMARL)", "MADDPG (tuned)"."""
-    return NAMES[algo] if algo in BENCHMARL_METHODS + TUNED_METHODS else NAMES[algo].split(" (")[0]
+    """A method's name inside a table cell's parentheses: "SAC", "MAPPO, BenchMARL", "MADDPG, tuned"."""
+    name, _, qualifier = NAMES[algo].partition(" (")
+    return f"{name}, {qualifier.rstrip(')')}" if algo in BENCHMARL_METHODS + TUNED_METHODS else name
 
 
 def steps(timesteps: int) -> str:
@@ -639,11 +647,11 @@ def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
         "|---|---|---|---|---|---|",
     ]
     for column, (task, n) in enumerate(TABLE_CELLS[1]):
-        cells = {algo: cell_runs(runs, algo, task, n, seeds) for algo in table_methods(runs)}
+        cells = {algo: cell_runs(runs, algo, task, n, seeds) for algo in table_methods(runs, 1)}
         others = {
             a: np.mean([r["success_rate"] for r in found])
             for a, found in cells.items()
-            if found and a not in ("hgatsac", "tuned_hgatsac")
+            if found and a not in ("hgatsac", tuned_name("hgatsac"))
         }
         baseline = "not run"
         if others:
@@ -668,7 +676,7 @@ def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
         )
     costs = []
     for table in (1, 2, 3):
-        counted = table_runs(table, runs, table_methods(runs), seeds)
+        counted = table_runs(table, runs, table_methods(runs, table), seeds)
         costs.append((sum(r["minutes"] for r in counted) / 60, len(counted)))
     (h1, n1), (h2, n2), (h3, n3) = costs
     lines += [
@@ -679,10 +687,10 @@ def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
     return "\n".join(lines) + "\n"
 
 
-def table_methods(runs: dict[str, dict]) -> list[str]:
-    """The tables' rows: every method of the grid, then BenchMARL's and the tuned ones where any of
-    their runs finished."""
-    extra = BENCHMARL_METHODS + TUNED_METHODS
+def table_methods(runs: dict[str, dict], table: int = 1) -> list[str]:
+    """A table's rows: every method of the grid, then BenchMARL's and (Table 1's only: they are tuned
+    on its navigation 3 cell, not across team sizes) the tuned ones, where any of their runs finished."""
+    extra = BENCHMARL_METHODS + (TUNED_METHODS if table == 1 else ())
     return list(METHODS) + [m for m in extra if any(name.startswith(f"{m}-") for name in runs)]
 
 
@@ -742,7 +750,7 @@ def main(argv: list[str] | None = None) -> None:
     # --methods, --tasks and --seeds pick what runs; the table is the whole table, every finished run in it
     finished = finished_runs(args.budget, args.results)
     seeds = sorted(set(args.seeds) | {run["seed"] for run in finished.values()})
-    methods = table_methods(finished)
+    methods = table_methods(finished, args.table)
     text = table_markdown(args.table, methods, seeds, args.budget, None, args.results)
     (args.results / f"{table_stem(args.table, args.budget)}.md").write_text(text)
     import matplotlib.pyplot as plt

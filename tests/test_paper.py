@@ -6,7 +6,7 @@ import pytest
 from conftest import killed_at_evaluation
 
 from benchmarks.attempts import cpu_model
-from benchmarks.paper import PAPER_TABLE1, main
+from benchmarks.paper import PAPER_TABLE1, main, short_name, table_methods
 from sb3_hgat.provenance import provenance
 
 
@@ -396,3 +396,16 @@ def test_the_glance_figure_has_a_dot_per_seed_and_the_papers_figure(tmp_path):
     assert (PAPER_TABLE1["maac"][1][0], 0.0) in crosses and (PAPER_TABLE1["hgatsac"][1][0], 1.0) in crosses
     assert (tmp_path / "paper_glance.png").is_file()
     plt.close(figure)
+
+
+def test_tuned_rows_are_table_1s_and_a_leader_is_named_without_nested_parentheses():
+    runs = {"tuned_maddpg-navigation3-seed0": {}, "benchmarl_mappo-navigation3-seed0": {}}
+    assert table_methods(runs, 1)[-2:] == ["benchmarl_mappo", "tuned_maddpg"]
+    assert "tuned_maddpg" not in table_methods(runs, 2)  # tuned on Table 1's cell, not across team sizes
+    assert "benchmarl_mappo" in table_methods(runs, 2)
+    assert [short_name(m) for m in ("maddpg", "sac", "tuned_maddpg", "benchmarl_mappo")] == [
+        "MADDPG",
+        "SAC",
+        "MADDPG, tuned",
+        "MAPPO, BenchMARL",
+    ]
