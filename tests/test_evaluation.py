@@ -1,5 +1,9 @@
 """The metric code, checked against policies whose answer is known and against a scripted env."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from gymnasium import spaces
@@ -121,3 +125,33 @@ def test_the_evaluation_callback_logs_the_metrics_and_stops_at_the_threshold(tmp
     rows = list(csv.DictReader(open(tmp_path / "progress.csv")))
     logged = [row for row in rows if row.get("eval/success_rate")]
     assert logged and float(logged[0]["eval/mean_return"]) == callback.history[0][1].mean_return
+
+
+REPLAY = """
+import torch
+from sb3_hgat import DGN, HGATSAC, MAAC, G2ANet, MADDPG, make_vec_env
+from sb3_hgat.evaluation import evaluate
+torch.set_num_threads(1)
+tiny = {"net_arch": [16]}
+for task, n in [("navigation", 3), ("line", 5), ("polygon", 4), ("pursuit", 4)]:
+    for algo in (HGATSAC, MAAC, G2ANet, DGN, MADDPG):
+        model = algo("MlpPolicy", make_vec_env(task, n, n_envs=2, seed=0), policy_kwargs=tiny, seed=0)
+        print(task, algo.__name__, evaluate(model, make_vec_env(task, n, n_envs=2, seed=10_000), 4).mean_return)
+"""
+
+
+@pytest.mark.slow
+def test_every_task_and_model_replays_the_same_games_under_any_hash_seed():
+    """Seeded runs are repeatable across processes: nothing in the tasks' layouts or the models'
+    construction follows the order of a set of strings (4 games on 2 envs: past an auto-reset)."""
+    outputs = [
+        subprocess.run(
+            [sys.executable, "-c", REPLAY],
+            env=dict(os.environ, PYTHONHASHSEED=str(hash_seed)),
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        for hash_seed in (1, 2)
+    ]
+    assert outputs[0].count("\n") == 20 and outputs[0] == outputs[1]
