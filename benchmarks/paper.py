@@ -190,20 +190,35 @@ def runs_to_go(jobs: list[tuple], done: dict[str, dict]) -> list[tuple]:
     return [job for job in jobs if job_name(job) not in done or not has_provenance(done[job_name(job)])]
 
 
-def plan(todo: list[tuple], done: dict[str, dict], workers: int) -> str:
-    """The runs still to go, each with its expected minutes, so that a session can pick what fits."""
+FROM_LAPTOP = "from the laptop budget's by its agent-steps alone (a larger batch costs more an update)"
+
+
+def plan(todo: list[tuple], done: dict[str, dict], workers: int, laptop: dict[str, dict] | None = None) -> str:
+    """The runs still to go, each with its expected minutes, so that a session can pick what fits.
+    ``laptop``: the laptop budget's runs, for a cell of another budget with no sibling to go by."""
     cpu = cpu_model()
     minutes = cell_minutes(done, cpu)
-    expected = [expected_minutes(job, minutes) for job in todo]
-    lines = [
-        f"{job_name(job)}: " + ("? min" if m is None else f"{'~' if scaled else ''}{m:.0f} min")
-        for job, (m, scaled) in zip(todo, expected)
-    ]
-    known = [m for m, _ in expected if m is not None]
+    lower = cell_minutes(laptop or {}, cpu)
+    lines, known = [], []
+    for job in todo:
+        m, scaled = expected_minutes(job, minutes)
+        mark = "~" if scaled else ""
+        if m is None and (m := expected_minutes(job, lower)[0]) is not None:
+            algo, task, n_agents, seed, budget, _ = job
+            m *= cell_config(algo, task, n_agents, seed, budget)["timesteps"]
+            m /= cell_config(algo, task, n_agents, seed, "laptop")["timesteps"]
+            mark = "≥"
+        lines.append(f"{job_name(job)}: " + ("? min" if m is None else f"{mark}{m:.0f} min"))
+        known += [] if m is None else [m]
     lines.append(
         f"{len(todo)} runs; the {len(known)} with an estimate about {sum(known):.0f} min of one core"
         f" ({sum(known) / max(1, workers):.0f} min on {max(1, workers)} workers), from finished siblings'"
         f" minutes (on {cpu} where they ran on it), ~ where scaled from another method's on the same cell"
+        + (
+            ", ≥ from the laptop budget's by its agent-steps alone (a larger batch costs more an update)"
+            if lower
+            else ""
+        )
     )
     return "\n".join(lines)
 
@@ -741,7 +756,8 @@ def main(argv: list[str] | None = None) -> None:
             flush=True,
         )
         if args.plan:
-            print(plan(todo, done, args.workers))
+            laptop = finished_runs("laptop", args.results) if args.budget != "laptop" else None
+            print(plan(todo, done, args.workers, laptop))
             return
         with ProcessPoolExecutor(max(1, args.workers)) as pool:
             futures = [pool.submit(run_cell, job, args.results, args.runs) for job in todo]

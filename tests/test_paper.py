@@ -409,3 +409,15 @@ def test_tuned_rows_are_table_1s_and_a_leader_is_named_without_nested_parenthese
         "MADDPG, tuned",
         "MAPPO, BenchMARL",
     ]
+
+
+def test_a_plan_at_the_paper_budget_scales_the_laptop_runs_by_agent_steps_as_a_lower_bound(tmp_path, capsys):
+    folder = tmp_path / "results" / "paper_runs" / "laptop"
+    folder.mkdir(parents=True)
+    run = {"seed": 0, "minutes": 6.0, "cpus": [cpu_model()], "settings": {}, "provenance": provenance()}
+    (folder / "maddpg-navigation3-seed0.json").write_text(json.dumps(run))
+    argv = ["--table", "1", "--budget", "paper", "--tasks", "navigation3", "--methods", "maddpg", "sac", "--seeds", "0"]
+    main([*argv, "--plan", "--results", str(tmp_path / "results"), "--runs", str(tmp_path / "runs")])
+    out = capsys.readouterr().out
+    assert "maddpg-navigation3-seed0: ≥50 min" in out  # 6 min x 3.75M / 450k agent-steps
+    assert "sac-navigation3-seed0: ? min" in out and "≥ from the laptop budget's" in out
