@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import warnings
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -107,6 +108,7 @@ class Studies:
             study.set_user_attr("base_config", base_config(algo, task, n_agents, self.budget))
             study.set_user_attr("algo", algo)
             study.set_user_attr("size", self.size)
+            study.set_user_attr("provenance", provenance())  # the code it began on; each trial names its own
         elif study.user_attrs["size"] != self.size:
             raise ValueError(
                 f"study {study.study_name!r} in {self.spec} was run with {study.user_attrs['size']}, not today's"
@@ -133,6 +135,7 @@ class Studies:
         write_report(study, out)
         finished = study.get_trials(deepcopy=False, states=FINISHED)
         minutes = [t.duration.total_seconds() / 60 for t in finished if t.duration is not None]
+        commits = Counter(t.user_attrs.get("commit") or "not recorded" for t in finished)
         record = {
             "algo": algo,
             "task": task,
@@ -144,7 +147,9 @@ class Studies:
             "best_trial": study.best_trial.number,
             "best_score": study.best_value,
             "best_params": study.best_params,
-            "provenance": provenance(),
+            # the study's, not this report's: a report may be rewritten on later code
+            "provenance": study.user_attrs.get("provenance"),
+            "trial_commits": dict(commits),
         }
         (out / "study.json").write_text(json.dumps(record, indent=2))
         if len(finished) >= self.size["trials"]:
@@ -168,8 +173,14 @@ def tune(algo: str, task: str, n_agents: int, budget: str, results: Path = RESUL
     studies = Studies(budget, results, spec)
     study = studies.open(algo, task, n_agents)
     objective = Objective(study.user_attrs["base_config"], algo, studies.size["n_evaluations"])
+    commit = provenance()["commit"]  # this worker's code: a study resumed in a later session may span commits
+
+    def recorded(trial: optuna.Trial) -> float:
+        trial.set_user_attr("commit", commit)
+        return objective(trial)
+
     trials = studies.size["trials"]
-    run_worker(study, objective, trials, trials, storage=studies.storage, log=lambda _: None)
+    run_worker(study, recorded, trials, trials, storage=studies.storage, log=lambda _: None)
     studies.report(algo, task, n_agents)
     return algo
 

@@ -14,7 +14,7 @@ from sb3_hgat.provenance import has_provenance
 
 
 @pytest.mark.slow
-def test_every_method_gets_a_study_of_one_size_and_its_best_settings_become_a_tuned_row(tmp_path, capsys):
+def test_every_method_gets_a_study_of_one_size_and_its_best_settings_become_a_tuned_row(tmp_path, capsys, monkeypatch):
     results, runs = tmp_path / "results", tmp_path / "runs"
     argv = ["--budget", "smoke", "--methods", "sac", "maddpg", "--seeds", "0", "--workers", "2"]
     tuning.main([*argv, "--plan", "--results", str(results), "--runs", str(runs)])
@@ -29,6 +29,8 @@ def test_every_method_gets_a_study_of_one_size_and_its_best_settings_become_a_tu
         assert len(study.trials) == size["trials"] and study.user_attrs["size"]["timesteps"] == size["timesteps"]
         record = json.loads((folder / algo / "study.json").read_text())
         assert record["finished_trials"] == size["trials"] and record["provenance"]["commit"]
+        assert record["provenance"] == study.user_attrs["provenance"]  # the code the study ran on
+        assert record["trial_commits"] == {record["provenance"]["commit"]: size["trials"]}
         tuned = yaml.safe_load((folder / algo / "tuned.yaml").read_text())
         assert (folder / algo / "report.md").is_file()
         cell = json.loads((results / "paper_runs" / "smoke" / f"tuned_{algo}-navigation3-seed0.json").read_text())
@@ -38,6 +40,10 @@ def test_every_method_gets_a_study_of_one_size_and_its_best_settings_become_a_tu
         assert tuned["algorithm"]["learning_rate"] == study.best_params["learning_rate"]
         assert study.user_attrs["base_config"]["seed"] == tuning.TRIAL_SEED != cell["seed"]
     assert "exploration_noise" in yaml.safe_load((folder / "maddpg" / "tuned.yaml").read_text())["algorithm"]
+    later = dict(record["provenance"], commit="a later commit")
+    monkeypatch.setattr(tuning, "provenance", lambda: later)
+    tuning.main([*argv, "--report-only", "--results", str(results)])  # a report rewritten on later code
+    assert json.loads((folder / "maddpg" / "study.json").read_text())["provenance"] == record["provenance"]
     capsys.readouterr()
     tuning.main([*argv, "--plan", "--results", str(results), "--runs", str(runs)])  # nothing left to run
     assert "sac on navigation3 0, maddpg on navigation3 0" in capsys.readouterr().out
