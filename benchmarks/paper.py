@@ -235,6 +235,11 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
     algo, task, n_agents, seed, budget, kind = job
     torch.set_num_threads(1)
     name = job_name(job)
+    if kind == "benchmarl":  # a maintained library's algorithm on the cell: its own runner writes the JSON
+        from benchmarks.benchmarl_baselines import run
+
+        run(algo.removeprefix("benchmarl_"), task, n_agents, seed, budget, results, runs)
+        return name
     out = runs / "paper" / budget / name
     record_attempt(out)
     config = cell_config(algo, task, n_agents, seed, budget)
@@ -372,10 +377,13 @@ def selected_cells(table: int, tasks: list[str] | None) -> list[tuple[str, int]]
 
 
 def grid(table: int, methods: list[str], seeds: list[int], budget: str, tasks: list[str] | None) -> list[tuple]:
+    """The table's runs as jobs ``(algo, task, n_agents, seed, budget, kind)``; a method of
+    BENCHMARL_METHODS is run by BenchMARL (kind "benchmarl", the ``[bench]`` extra)."""
     if table == 3:  # the curriculum and the from-scratch run on its total budget, two separate cells
         return [("hgatsac", "line", 10, seed, budget, kind) for seed in seeds for kind in ("curriculum", "train")]
     cells = selected_cells(table, tasks)
-    return [(algo, task, n, seed, budget, "train") for task, n in cells for algo in methods for seed in seeds]
+    kind = {algo: "benchmarl" if algo in BENCHMARL_METHODS else "train" for algo in methods}
+    return [(algo, task, n, seed, budget, kind[algo]) for task, n in cells for algo in methods for seed in seeds]
 
 
 def finished_runs(budget: str, results: Path = RESULTS) -> dict[str, dict]:
@@ -719,7 +727,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--table", type=int, choices=[1, 2, 3], required=True)
     parser.add_argument("--budget", default="laptop", choices=["smoke", "laptop", "paper"])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
+    parser.add_argument(
+        "--methods",
+        nargs="+",
+        default=list(METHODS),
+        choices=METHODS + BENCHMARL_METHODS,
+        help="the grid's methods; benchmarl_* are BenchMARL's own, run by it (the [bench] extra)",
+    )
     parser.add_argument(
         "--tasks",
         nargs="+",

@@ -137,3 +137,26 @@ def test_a_killed_run_goes_on_from_its_last_checkpoint(algo, tmp_path):
     assert summary["resumed_from_frames"] == 100 and summary["timesteps"] == 600
     assert [h["timesteps"] for h in summary["history"]] == [300, 600]
     assert bench.checkpoints(folder) == [] and (folder / "policy.pt").is_file()
+
+
+def test_the_grid_queues_and_runs_benchmarls_rows_as_its_own(tmp_path, monkeypatch, capsys):
+    """``benchmarks.grid`` takes BenchMARL's methods like the project's: queued once, run by a
+    worker through BenchMARL, collected where ``--aggregate-only`` reads them."""
+    from benchmarks import grid
+
+    small = bench.run
+    monkeypatch.setattr(bench, "run", lambda *args: small(*args, overrides=SMALL))  # the worker's, in this process
+    results, runs, storage = tmp_path / "results", tmp_path / "runs", str(tmp_path / "grid.log")
+    argv = ["--storage", storage, "--budget", "smoke", "--tasks", "navigation3", "--seeds", "0"]
+    argv += ["--methods", "benchmarl_mappo", "sac", "--results", str(results), "--runs", str(runs)]
+    grid.main(["submit", *argv])
+    grid.main(["submit", *argv])  # queued already: nothing new
+    out = capsys.readouterr().out
+    assert "queued 2 runs: benchmarl_mappo-navigation3-seed0, sac-navigation3-seed0" in out
+    assert "queued 0 runs" in out
+    grid.main(["work", *argv])
+    (results / "paper_runs" / "smoke" / "benchmarl_mappo-navigation3-seed0.json").unlink()
+    grid.main(["collect", *argv])  # the trial's result is the run's JSON
+    written = json.loads((results / "paper_runs/smoke/benchmarl_mappo-navigation3-seed0.json").read_text())
+    assert written["algo"] == "benchmarl_mappo" and written["timesteps"] == 600 and written["provenance"]["commit"]
+    assert "this worker finished 2 runs" in capsys.readouterr().out
