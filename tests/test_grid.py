@@ -37,7 +37,8 @@ def test_two_workers_finish_a_smoke_grid_once_each_after_one_is_killed_mid_run(t
         time.sleep(0.05)
         for trial in study.get_trials(states=(TrialState.RUNNING,)):
             folder = runs / "paper" / "smoke" / trial.user_attrs["name"]
-            if trial.user_attrs.get("worker", "").endswith(f":{killed.pid}") and any(folder.glob("checkpoints/*.zip")):
+            by_killed = trial.user_attrs.get("worker", "").split(":")[1:2] == [str(killed.pid)]  # host:pid:start
+            if by_killed and any(folder.glob("checkpoints/*.zip")):
                 victim = trial.user_attrs["name"]
     assert victim is not None, "the worker to kill never reached a checkpoint"
     killed.send_signal(signal.SIGKILL)

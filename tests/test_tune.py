@@ -2,9 +2,11 @@
 
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import optuna
 import pytest
@@ -185,6 +187,25 @@ def test_a_trial_names_its_worker_from_its_creation(tmp_path, monkeypatch):
     # a worker killed before mark_worker still leaves a trial that says whose it was
     assert named_at_start == [worker_name()] * 2
     assert [t.state for t in study.trials] == [TrialState.COMPLETE] * 2
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="process start times come from Linux's /proc")
+def test_a_worker_whose_pid_another_process_took_is_dead_and_a_live_one_is_not(tmp_path):
+    """A machine started again (the next session) hands out the same pids: a trial's worker is
+    told by its pid and start, so a stale RUNNING trial is failed, not waited for."""
+    from sb3_hgat.tune.storage import fail_dead_workers_trials, is_dead, worker_name
+
+    host, me = socket.gethostname(), worker_name()
+    printed = [sys.executable, "-c", "from sb3_hgat.tune.storage import worker_name; print(worker_name())"]
+    exited = subprocess.run(printed, capture_output=True, text=True, check=True).stdout.strip()
+    assert is_dead(exited) and not is_dead(me) and not is_dead(f"{host}:{os.getpid()}")  # the start-less form too
+    boot = me.rsplit(":", 1)[1].split("-")[0]
+    reused = f"{host}:{os.getpid()}:{boot}-1"  # this pid, given to a process that started at tick 1
+    assert is_dead(reused) and not is_dead(f"another-host:{os.getpid()}:{boot}-1")  # another host's: cannot tell
+    study, storage = make_study(tmp_path)
+    study.enqueue_trial({}, user_attrs={"worker": reused})
+    study.ask()
+    assert fail_dead_workers_trials(study, storage) == [0]
 
 
 def worker(storage, name, base_yaml, n_trials, extra=()):

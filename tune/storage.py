@@ -56,7 +56,21 @@ def open_storage(spec: str | None, failed_trial_callback: Any = None) -> BaseSto
 
 
 def worker_name() -> str:
-    return f"{socket.gethostname()}:{os.getpid()}"
+    """``host:pid:start`` of this process; ``start`` (where the OS tells it) tells this process from
+    a later one given the same pid, as a machine started again for the next session hands out."""
+    start = process_start(os.getpid())
+    return f"{socket.gethostname()}:{os.getpid()}" + (f":{start}" if start else "")
+
+
+def process_start(pid: int) -> str | None:
+    """When process ``pid`` started: the boot's id and the kernel's clock ticks since boot (Linux's
+    /proc), unique across reboots; None where the OS does not tell it."""
+    try:
+        boot = Path("/proc/sys/kernel/random/boot_id").read_text().strip()
+        ticks = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[19]
+    except (OSError, IndexError):
+        return None
+    return f"{boot[:8]}-{ticks}"
 
 
 def mark_worker(trial: optuna.Trial) -> None:
@@ -89,9 +103,14 @@ def fail_dead_workers_trials(study: optuna.Study, storage: BaseStorage) -> list[
 
 
 def is_dead(worker: str) -> bool:
-    """Whether ``worker`` (``host:pid``, :func:`worker_name`) is a process of this host that has exited."""
-    name, _, pid = worker.rpartition(":")
-    return name == socket.gethostname() and pid.isdigit() and not _alive(int(pid))
+    """Whether ``worker`` (:func:`worker_name`; ``host:pid`` before it named the start) is a process
+    of this host that has exited, its pid gone or now another process's."""
+    name, pid, *start = worker.split(":")
+    if name != socket.gethostname() or not pid.isdigit():
+        return False
+    if not _alive(int(pid)):
+        return True
+    return bool(start) and process_start(int(pid)) not in (None, start[0])
 
 
 def _alive(pid: int) -> bool:
