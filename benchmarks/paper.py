@@ -190,7 +190,7 @@ def runs_to_go(jobs: list[tuple], done: dict[str, dict]) -> list[tuple]:
     return [job for job in jobs if job_name(job) not in done or not has_provenance(done[job_name(job)])]
 
 
-FROM_LAPTOP = "from the laptop budget's by its agent-steps alone (a larger batch costs more an update)"
+FROM_LAPTOP = "from the laptop budget's by its agent-steps alone (a larger batch costs more per update)"
 
 
 def plan(todo: list[tuple], done: dict[str, dict], workers: int, laptop: dict[str, dict] | None = None) -> str:
@@ -214,11 +214,7 @@ def plan(todo: list[tuple], done: dict[str, dict], workers: int, laptop: dict[st
         f"{len(todo)} runs; the {len(known)} with an estimate about {sum(known):.0f} min of one core"
         f" ({sum(known) / max(1, workers):.0f} min on {max(1, workers)} workers), from finished siblings'"
         f" minutes (on {cpu} where they ran on it), ~ where scaled from another method's on the same cell"
-        + (
-            ", ≥ from the laptop budget's by its agent-steps alone (a larger batch costs more an update)"
-            if lower
-            else ""
-        )
+        + (f", ≥ {FROM_LAPTOP}" if lower else "")
     )
     return "\n".join(lines)
 
