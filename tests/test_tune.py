@@ -202,6 +202,7 @@ def test_a_worker_whose_pid_another_process_took_is_dead_and_a_live_one_is_not(t
     boot = me.rsplit(":", 1)[1].split("-")[0]
     reused = f"{host}:{os.getpid()}:{boot}-1"  # this pid, given to a process that started at tick 1
     assert is_dead(reused) and not is_dead(f"another-host:{os.getpid()}:{boot}-1")  # another host's: cannot tell
+    assert not is_dead("") and not is_dead(host)  # a trial that names no worker (or no pid) is left alone
     study, storage = make_study(tmp_path)
     study.enqueue_trial({}, user_attrs={"worker": reused})
     study.ask()

@@ -105,12 +105,13 @@ def fail_dead_workers_trials(study: optuna.Study, storage: BaseStorage) -> list[
 def is_dead(worker: str) -> bool:
     """Whether ``worker`` (:func:`worker_name`; ``host:pid`` before it named the start) is a process
     of this host that has exited, its pid gone or now another process's."""
-    name, pid, *start = worker.split(":")
+    name, _, rest = worker.partition(":")
+    pid, _, start = rest.partition(":")
     if name != socket.gethostname() or not pid.isdigit():
         return False
     if not _alive(int(pid)):
         return True
-    return bool(start) and process_start(int(pid)) not in (None, start[0])
+    return bool(start) and process_start(int(pid)) not in (None, start)
 
 
 def _alive(pid: int) -> bool:
