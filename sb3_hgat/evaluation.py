@@ -81,28 +81,26 @@ def evaluate(
     else:
         policy = model
     counts = np.zeros(n_games, dtype=int)
-    returns, lengths, successes, nearest = [], [], [], []
+    episodes: list[tuple[float, int, bool, float]] = []  # return, length, success, nearest distance
     running_return = np.zeros(n_games)
     running_length = np.zeros(n_games, dtype=int)
     running_nearest = np.full(n_games, np.inf)  # the episode's least success distance so far
     obs = env.reset()
     while (counts < targets).any():
-        obs, rewards, dones, infos = env.step(policy(obs))
+        obs, rewards, dones, infos = env.step(policy(np.asarray(obs)))
         running_return += rewards.reshape(n_games, n_agents).mean(1)
         running_length += 1
         distance = np.array([infos[g * n_agents].get("success_distance", np.nan) for g in range(n_games)])
         running_nearest = np.fmin(running_nearest, distance)
         for g in np.flatnonzero(dones.reshape(n_games, n_agents)[:, 0]):
             if counts[g] < targets[g]:
-                returns.append(running_return[g])
-                lengths.append(running_length[g])
-                successes.append(bool(infos[g * n_agents].get("is_success", False)))
-                nearest.append(running_nearest[g])
+                success = bool(infos[g * n_agents].get("is_success", False))
+                episodes.append((running_return[g], running_length[g], success, running_nearest[g]))
                 counts[g] += 1
             running_return[g] = 0.0
             running_length[g] = 0
             running_nearest[g] = np.inf
-    returns, lengths, successes, nearest = map(np.array, (returns, lengths, successes, nearest))
+    returns, lengths, successes, nearest = (np.array(column) for column in zip(*episodes))
     won = lengths[successes]
     within = {} if np.isinf(nearest).all() else {f"{r:g}": float((nearest < r).mean()) for r in radii}
     return Evaluation(

@@ -45,7 +45,7 @@ class GraphObservation:
         max_entities: Mapping[str, int] | None = None,
         extra_features: Mapping[str, int] | None = None,
     ) -> None:
-        observers = np.asarray(observers, dtype=np.int64)
+        observer_ids = np.asarray(observers, dtype=np.int64)
         if radius is not None and radius <= 0:
             raise ValueError(f"observation radius must be positive, got {radius}")
         max_entities = dict(max_entities or {})
@@ -55,24 +55,24 @@ class GraphObservation:
             unknown |= set(nearest_k) - set(groups)
         if unknown:
             raise ValueError(f"unknown groups {sorted(unknown)}; groups: {', '.join(groups)}")
-        self.observers = observers
+        self.observers = observer_ids
         self.radius = radius
         self._index: dict[str, np.ndarray] = {}  # name -> (A, K) entity indices each observer sees
         self._k: dict[str, int | None] = {}
         specs = []
         for name, members in groups.items():
-            members = np.asarray(members, dtype=np.int64)
-            is_member = np.isin(observers, members)
+            member_ids = np.asarray(members, dtype=np.int64)
+            is_member = np.isin(observer_ids, member_ids)
             if is_member.any() and not is_member.all():
                 raise ValueError(
                     f"observers must all belong to group {name!r} or all not; split them into "
                     "separate GraphObservation builders"
                 )
             if is_member.all():  # drop each observer's own column
-                others = members[None, :] != observers[:, None]
-                index = np.broadcast_to(members, others.shape)[others].reshape(len(observers), -1)
+                others = member_ids[None, :] != observer_ids[:, None]
+                index = np.broadcast_to(member_ids, others.shape)[others].reshape(len(observer_ids), -1)
             else:
-                index = np.broadcast_to(members, (len(observers), len(members))).copy()
+                index = np.broadcast_to(member_ids, (len(observer_ids), len(member_ids))).copy()
             if index.shape[1] == 0:
                 continue  # e.g. the team group of a one-agent team: nothing to see
             k = nearest_k.get(name) if isinstance(nearest_k, Mapping) else nearest_k
