@@ -24,7 +24,7 @@ from stable_baselines3.common.type_aliases import GymEnv, Schedule
 from stable_baselines3.common.utils import polyak_update
 
 from sb3_hgat.buffers import MultiAgentReplayBuffer
-from sb3_hgat.policies import HGATPolicy, soft_update
+from sb3_hgat.policies import HGATActor, HGATPolicy, TeamCritic, soft_update
 from sb3_hgat.team import TeamAlgorithm, as_team_vec_env
 
 
@@ -70,6 +70,10 @@ class HGATSAC(TeamAlgorithm, SAC):
     # the policy settings a variant (sb3_hgat.baselines) changes; the user's policy_kwargs override them
     default_policy_kwargs: ClassVar[dict[str, Any]] = {}
     policy: HGATPolicy
+    # what HGATPolicy builds, where SAC types its own (its critic is SB3's ContinuousCritic)
+    actor: HGATActor
+    critic: TeamCritic  # type: ignore[assignment]
+    critic_target: TeamCritic  # type: ignore[assignment]
     replay_buffer: MultiAgentReplayBuffer
 
     def __init__(
