@@ -3,6 +3,7 @@
     python -m benchmarks.grid submit --table 1 --storage runs/grid.log [--budget laptop] [--methods ..] [--seeds ..]
     python -m benchmarks.grid work --storage runs/grid.log          # as many workers as you like, anywhere
     python -m benchmarks.grid collect --storage runs/grid.log       # the results where --aggregate-only reads them
+    python -m benchmarks.grid status --storage runs/grid.log        # waiting, running (whose), done, failed (why)
     python -m benchmarks.grid submit --tuned --storage runs/grid.log  # the tuned cells of finished studies
 
 ``submit`` puts every run of the grid that is neither finished nor queued into the study as a waiting
@@ -151,9 +152,29 @@ def collect(study: optuna.Study, results: Path = RESULTS) -> list[str]:
     return written
 
 
+def status(study: optuna.Study) -> str:
+    """What the grid holds: its runs waiting (in the order workers take them), running (and whose),
+    done and failed (with why), a line each; a run failed and queued again counts once as failed."""
+    runs = [t for t in study.get_trials(deepcopy=False) if "job" in t.user_attrs]
+    by_state = {state: [t for t in runs if t.state == state] for state in TrialState}
+    waiting, running = by_state[TrialState.WAITING], by_state[TrialState.RUNNING]
+    lines = [
+        f"{len(waiting)} waiting, {len(running)} running, {len(by_state[TrialState.COMPLETE])} done,"
+        f" {len(by_state[TrialState.FAIL])} failed"
+    ]
+
+    def label(trial: optuna.trial.FrozenTrial) -> str:  # budget/name: a cell may be in the grid at two budgets
+        return f"{trial.user_attrs['job'][4]}/{trial.user_attrs['name']}"
+
+    lines += [f"running: {label(t)} ({t.user_attrs.get('worker', 'no worker named')})" for t in running]
+    lines += [f"failed: {label(t)} ({t.user_attrs.get('fail_reason', '')})" for t in by_state[TrialState.FAIL]]
+    lines += [f"next: {', '.join(map(label, waiting[:10]))}" + (" ..." if len(waiting) > 10 else "")]
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("command", choices=["submit", "work", "collect"])
+    parser.add_argument("command", choices=["submit", "work", "collect", "status"])
     parser.add_argument("--storage", required=True, help="a journal file (*.log) or a postgresql:// URL")
     parser.add_argument("--study-name", default="paper-grid")
     parser.add_argument("--table", type=int, choices=[1, 2, 3], default=1)
@@ -173,6 +194,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--results", type=Path, default=RESULTS)
     parser.add_argument("--runs", type=Path, default=Path("runs"))
     args = parser.parse_args(argv)
+    if args.command != "submit" and args.storage.endswith(".log") and not Path(args.storage).is_file():
+        parser.error(f"no grid in {args.storage}: `submit` one there first (or give the --storage it was submitted to)")
     storage = grid_storage(args.storage)
     study = open_grid(storage, args.study_name)
     if args.command == "submit":
@@ -184,6 +207,8 @@ def main(argv: list[str] | None = None) -> None:
             jobs = grid(args.table, args.methods, args.seeds, args.budget, args.tasks)
         new = submit(study, jobs, args.results)
         print(f"queued {len(new)} runs: {', '.join(map(job_name, new)) or 'none'}")
+    elif args.command == "status":
+        print(status(study))
     elif args.command == "work":
         finished = work(study, storage, args.results, args.runs)
         print(f"this worker finished {len(finished)} runs")

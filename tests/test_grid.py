@@ -80,3 +80,26 @@ def test_submit_tuned_queues_the_tuned_cells_of_the_methods_whose_study_finished
     argv = ["submit", "--tuned", "--budget", "smoke", "--seeds", "0", "1", "--storage", str(tmp_path / "g.log")]
     main([*argv, "--results", str(tmp_path / "results")])
     assert "queued 2 runs: tuned_sac-navigation3-seed0, tuned_sac-navigation3-seed1" in capsys.readouterr().out
+
+
+def test_status_says_what_waits_runs_and_failed_and_a_missing_grid_is_refused(tmp_path, capsys):
+    from benchmarks.grid import grid_storage, open_grid
+
+    storage = str(tmp_path / "g.log")
+    with pytest.raises(SystemExit):
+        main(["status", "--storage", storage])
+    assert "no grid in" in capsys.readouterr().err and not Path(storage).exists()  # and none made
+    argv = ["--storage", storage, "--budget", "smoke", "--methods", "sac", "--tasks", "navigation3"]
+    argv += ["--seeds", "0", "1"]
+    main(["submit", *argv, "--results", str(tmp_path / "results")])
+    study = open_grid(grid_storage(storage), "paper-grid")
+    taken = study.ask()  # a worker takes the first run and fails it
+    taken.set_user_attr("worker", "somewhere:1")
+    taken.set_user_attr("fail_reason", "ValueError: a bug")
+    study.tell(taken, state=TrialState.FAIL)
+    capsys.readouterr()
+    main(["status", "--storage", storage])
+    out = capsys.readouterr().out
+    assert "1 waiting, 0 running, 0 done, 1 failed" in out
+    assert "failed: smoke/sac-navigation3-seed0 (ValueError: a bug)" in out
+    assert "next: smoke/sac-navigation3-seed1" in out
