@@ -4,7 +4,8 @@ Each attempt at a run logs its start in ``attempts.jsonl`` under the run's folde
 counts up to its last checkpoint (what came after was lost and done again), the last one up to its
 ``evaluation.json`` (the run's last write), or up to now while it has none. Each attempt also
 names the CPU it ran on: runs resumed across sessions may change machines, and minutes from
-different CPUs do not compare.
+different CPUs do not compare. The checkpoints' times are their files' modification times: move a
+run folder with them (``cp -p``, ``rsync -t``), or a killed attempt counts up to the copy.
 """
 
 from __future__ import annotations
