@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import io
 import pathlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import torch
 from gymnasium import spaces
@@ -77,7 +77,13 @@ class IncompatibleEnvError(ValueError):
     """A saved model cannot run the env it is loaded with (another task, a team size it cannot take)."""
 
 
-class TeamAlgorithm:
+if TYPE_CHECKING:  # what the mixin is mixed into, for the type checker only
+    from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm as _Algorithm
+else:
+    _Algorithm = object
+
+
+class TeamAlgorithm(_Algorithm):
     """Mixin for an SB3 off-policy algorithm that trains one policy shared by a team."""
 
     n_agents: int
