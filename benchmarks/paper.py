@@ -538,7 +538,8 @@ TUNED_NOTE = [
     "(tuned): the method's settings from the best trial of its Optuna study on the cell, every method's study the"
     " same size (trials, agent-steps a trial, pruner, sampler; `python -m benchmarks.tuning`, reports in"
     " `benchmarks/results/tuning/`), re-run at this budget; the other rows keep the shared settings. At 10 trials"
-    " each study is a random search (TPE's start-up trials) from one seeded stream for every method."
+    " each study is a random search (TPE's start-up trials), trial k drawn from seed k (the MADDPG, SAC"
+    " and PPO studies: from one stream a process)."
 ]
 
 

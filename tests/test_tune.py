@@ -209,6 +209,26 @@ def test_a_worker_whose_pid_another_process_took_is_dead_and_a_live_one_is_not(t
     assert fail_dead_workers_trials(study, storage) == [0]
 
 
+@pytest.mark.parametrize("sampler", ["tpe", "random"])
+def test_a_seeded_study_resumed_by_a_new_process_draws_what_one_process_would(sampler):
+    """Trial k draws from seed + k: a study resumed by a new process (a session's end), or shared
+    by several workers, does not repeat its first trials' draws as one seeded sampler a process did."""
+    from sb3_hgat.tune.worker import samplers
+
+    def objective(trial):
+        return trial.suggest_float("lr", 1e-4, 1e-2, log=True) + trial.suggest_categorical("batch", [64, 256, 1024])
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    whole = optuna.create_study(sampler=samplers(0)[sampler])
+    whole.optimize(objective, n_trials=4)
+    storage = optuna.storages.InMemoryStorage()
+    optuna.create_study(storage=storage, study_name="s", sampler=samplers(0)[sampler]).optimize(objective, n_trials=2)
+    resumed = optuna.load_study(storage=storage, study_name="s", sampler=samplers(0)[sampler])  # a new process's
+    resumed.optimize(objective, n_trials=2)
+    assert [t.params for t in resumed.trials] == [t.params for t in whole.trials]
+    assert len({t.params["lr"] for t in whole.trials}) == 4
+
+
 def worker(storage, name, base_yaml, n_trials, extra=()):
     args = tune_args(storage, name, base_yaml, n_trials, ["--max-total-trials", str(n_trials), *extra])
     command = [sys.executable, "-m", "sb3_hgat.tune", *args]

@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import optuna
+from optuna.distributions import BaseDistribution
 from optuna.storages import BaseStorage
-from optuna.trial import TrialState
+from optuna.trial import FrozenTrial, TrialState
 
 from sb3_hgat.tune.storage import fail_dead_workers_trials, heartbeat, mark_worker, worker_name
 
@@ -24,8 +26,51 @@ FINISHED = (TrialState.COMPLETE, TrialState.PRUNED)
 CAP_REACHED = "cap reached"
 
 
+class PerTrialSeed(optuna.samplers.BaseSampler):
+    """A seeded sampler whose draws for trial k follow from ``seed + k``, not from the process that
+    asks: one seeded sampler per process would repeat its first draws in every worker of a study and
+    in a study resumed by a new process (Optuna's samplers draw from one stream a process)."""
+
+    def __init__(self, make: Callable[[int], optuna.samplers.BaseSampler], seed: int) -> None:
+        self._make, self._seed = make, seed
+        self._by_trial: dict[int, optuna.samplers.BaseSampler] = {}
+
+    def _for(self, trial: FrozenTrial) -> optuna.samplers.BaseSampler:
+        if trial.number not in self._by_trial:  # the trial's own stream, kept while it samples
+            self._by_trial[trial.number] = self._make(self._seed + trial.number)
+        return self._by_trial[trial.number]
+
+    def infer_relative_search_space(self, study: optuna.Study, trial: FrozenTrial) -> dict[str, BaseDistribution]:
+        return self._for(trial).infer_relative_search_space(study, trial)
+
+    def sample_relative(
+        self, study: optuna.Study, trial: FrozenTrial, search_space: dict[str, BaseDistribution]
+    ) -> dict[str, Any]:
+        return self._for(trial).sample_relative(study, trial, search_space)
+
+    def sample_independent(
+        self, study: optuna.Study, trial: FrozenTrial, param_name: str, param_distribution: BaseDistribution
+    ) -> Any:
+        return self._for(trial).sample_independent(study, trial, param_name, param_distribution)
+
+    def before_trial(self, study: optuna.Study, trial: FrozenTrial) -> None:
+        self._for(trial).before_trial(study, trial)
+
+    def after_trial(
+        self, study: optuna.Study, trial: FrozenTrial, state: TrialState, values: Sequence[float] | None
+    ) -> None:
+        sampler = self._by_trial.pop(trial.number, None) or self._make(self._seed + trial.number)
+        sampler.after_trial(study, trial, state, values)
+
+
 def samplers(seed: int | None) -> dict[str, optuna.samplers.BaseSampler]:
-    return {"tpe": optuna.samplers.TPESampler(seed=seed), "random": optuna.samplers.RandomSampler(seed=seed)}
+    """The samplers by name; a seeded one draws each trial from its own seed (:class:`PerTrialSeed`)."""
+    if seed is None:
+        return {"tpe": optuna.samplers.TPESampler(), "random": optuna.samplers.RandomSampler()}
+    return {
+        "tpe": PerTrialSeed(lambda s: optuna.samplers.TPESampler(seed=s), seed),
+        "random": PerTrialSeed(lambda s: optuna.samplers.RandomSampler(seed=s), seed),
+    }
 
 
 def pruners() -> dict[str, optuna.pruners.BasePruner]:
