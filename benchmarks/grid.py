@@ -42,7 +42,15 @@ from optuna.exceptions import UpdateFinishedTrialError
 from optuna.storages import BaseStorage
 from optuna.trial import TrialState
 
-from benchmarks.paper import BENCHMARL_METHODS, METHODS, RESULTS, finished_runs, grid, job_name, run_cell, runs_to_go
+from benchmarks.paper import (
+    RESULTS,
+    add_methods_argument,
+    finished_runs,
+    grid,
+    job_name,
+    run_cell,
+    runs_to_go,
+)
 from sb3_hgat.tune.storage import heartbeat, is_dead, open_storage, trial_id, worker_name
 
 QUEUED = (TrialState.WAITING, TrialState.RUNNING, TrialState.COMPLETE)
@@ -180,13 +188,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--table", type=int, choices=[1, 2, 3], default=1)
     parser.add_argument("--budget", default="laptop", choices=["smoke", "laptop", "paper"])
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument(
-        "--methods",
-        nargs="+",
-        default=list(METHODS),
-        choices=METHODS + BENCHMARL_METHODS,
-        help="the grid's methods; benchmarl_* are BenchMARL's own, run by it (the [bench] extra)",
-    )
+    add_methods_argument(parser)
     parser.add_argument("--tasks", nargs="+", help="columns, as benchmarks.paper takes them; default: all")
     parser.add_argument(
         "--tuned", action="store_true", help="submit the tuned cells of the methods whose study has finished"

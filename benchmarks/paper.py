@@ -719,11 +719,8 @@ def table_stem(table: int, budget: str) -> str:
     return f"paper_table{table}" + ("" if budget == "laptop" else f"_{budget}")
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--table", type=int, choices=[1, 2, 3], required=True)
-    parser.add_argument("--budget", default="laptop", choices=["smoke", "laptop", "paper"])
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+def add_methods_argument(parser: argparse.ArgumentParser) -> None:
+    """``--methods``, as the grid's commands take it: this project's, then BenchMARL's."""
     parser.add_argument(
         "--methods",
         nargs="+",
@@ -731,6 +728,14 @@ def main(argv: list[str] | None = None) -> None:
         choices=METHODS + BENCHMARL_METHODS,
         help="the grid's methods; benchmarl_* are BenchMARL's own, run by it (the [bench] extra)",
     )
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--table", type=int, choices=[1, 2, 3], required=True)
+    parser.add_argument("--budget", default="laptop", choices=["smoke", "laptop", "paper"])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    add_methods_argument(parser)
     parser.add_argument(
         "--tasks",
         nargs="+",
