@@ -4,14 +4,15 @@ Each attempt at a run logs its start in ``attempts.jsonl`` under the run's folde
 counts up to its last checkpoint (what came after was lost and done again), the last one up to its
 ``evaluation.json`` (the run's last write), or up to now while it has none. Each attempt also
 names the CPU it ran on: runs resumed across sessions may change machines, and minutes from
-different CPUs do not compare. The checkpoints' times are their files' modification times: move a
-run folder with them (``cp -p``, ``rsync -t``), or a killed attempt counts up to the copy.
+different CPUs do not compare. A checkpoint's time is the one its zip archive records for its
+members (SB3 writes them as it saves), so a run folder copied without its files' times keeps it.
 """
 
 from __future__ import annotations
 
 import json
 import time
+import zipfile
 from pathlib import Path
 
 from sb3_hgat.provenance import cpu_model
@@ -38,9 +39,19 @@ def attempt_cpus(out: Path) -> list[str]:
     return list(dict.fromkeys(cpu for cpu in cpus if cpu))
 
 
+def saved_at(checkpoint: Path) -> float:
+    """When a checkpoint was written: the latest time its archive records for a member (local time,
+    to 2 s), else the file's modification time (an archive that does not read)."""
+    try:
+        with zipfile.ZipFile(checkpoint) as archive:
+            return time.mktime(max(member.date_time for member in archive.infolist()) + (0, 0, -1))
+    except (OSError, ValueError, zipfile.BadZipFile):
+        return checkpoint.stat().st_mtime
+
+
 def kept_seconds(out: Path) -> float:
     starts = [json.loads(line)["start"] for line in (out / "attempts.jsonl").read_text().splitlines()]
-    saved = sorted(p.stat().st_mtime for p in out.rglob("model_*_steps.zip"))
+    saved = sorted(saved_at(p) for p in out.rglob("model_*_steps.zip"))
     finished = out / "evaluation.json"
     seconds = (finished.stat().st_mtime if finished.is_file() else time.time()) - starts[-1]
     for start, next_start in zip(starts, starts[1:]):

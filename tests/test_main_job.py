@@ -3,12 +3,13 @@
 import json
 import os
 import time
+import zipfile
 
 import pytest
 import yaml
 from conftest import killed_at_evaluation
 
-from benchmarks.attempts import cpu_model
+from benchmarks.attempts import cpu_model, kept_seconds
 from benchmarks.main_job import run_seed, summarise
 from sb3_hgat.cli import main
 
@@ -64,6 +65,20 @@ def test_a_seed_killed_after_its_evaluation_only_gets_its_wall_clock(tmp_path, m
     run_seed(None, 0, out, None, keep_buffer=True)
     assert json.loads((out / "wall_clock.json").read_text())["command_seconds"] == 30.0
     assert len((out / "attempts.jsonl").read_text().splitlines()) == 1
+
+
+def test_a_killed_attempt_counts_up_to_its_checkpoint_even_in_a_folder_copied_without_its_times(tmp_path):
+    out = tmp_path / "seed0"
+    (out / "checkpoints").mkdir(parents=True)
+    began = float(int(time.time()) // 2 * 2 - 600)  # a zip's times have 2 s steps
+    starts = [{"start": began}, {"start": began + 100}]  # killed, then resumed 100 s on
+    (out / "attempts.jsonl").write_text("".join(json.dumps(start) + "\n" for start in starts))
+    with zipfile.ZipFile(out / "checkpoints" / "model_800_steps.zip", "w") as checkpoint:  # saved 40 s in
+        checkpoint.writestr(zipfile.ZipInfo("data", time.localtime(began + 40)[:6]), "{}")
+    (out / "evaluation.json").write_text("{}")
+    os.utime(out / "evaluation.json", (began + 130, began + 130))  # the resumed attempt took 30 s
+    # the copy gave the checkpoint today's modification time; the work kept is 40 + 30 s all the same
+    assert kept_seconds(out) == 70.0
 
 
 def test_the_runs_are_named_after_the_settings_files_task_and_a_missing_file_stops_every_seed(tmp_path, monkeypatch):
