@@ -14,6 +14,10 @@ next worker to look fails it (by process id on the same host, by heartbeat on Po
 queues the run again, and the run goes on from its last checkpoint where the run folders are
 shared (one host, or a shared file system; elsewhere it starts over). ``collect`` writes every
 finished trial's result as the run JSON that ``benchmarks.paper --aggregate-only`` reads.
+``work --time-limit M`` (a batch job's allocation, or a session's time) starts only runs that its
+finished siblings say will end within M minutes, taking a later run in the queue that fits over
+an earlier one that does not, and stops when no waiting run fits: a run cut off by the end of a
+machine's time is lost unless its folder outlives it.
 
 Storage: a journal file (``*.log``) for processes on one host, ``postgresql://...`` across machines
 (the ``[postgres]`` extra).
@@ -34,6 +38,7 @@ import argparse
 import json
 import time
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -45,12 +50,15 @@ from optuna.trial import TrialState
 from benchmarks.paper import (
     RESULTS,
     add_methods_argument,
+    cell_minutes,
+    estimate,
     finished_runs,
     grid,
     job_name,
     run_cell,
     runs_to_go,
 )
+from sb3_hgat.provenance import cpu_model
 from sb3_hgat.tune.storage import heartbeat, is_dead, open_storage, trial_id, worker_name
 
 QUEUED = (TrialState.WAITING, TrialState.RUNNING, TrialState.COMPLETE)
@@ -112,10 +120,49 @@ def grid_storage(spec: str) -> BaseStorage:
         return open_storage(spec, failed_trial_callback=retry(max_retry=3))
 
 
+SLACK = 1.25  # minutes vary with the CPU and the host's load: a worker with a time limit keeps a quarter spare
+
+
+def take_run(study: optuna.Study, storage: BaseStorage, fits: Callable[[tuple], bool]) -> optuna.trial.Trial | None:
+    """Claim the first waiting run that ``fits``, as ``study.ask`` claims the first waiting trial
+    (the storage moves a trial to RUNNING for one worker only); None if no waiting run fits."""
+    for waiting in study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
+        if "job" not in waiting.user_attrs or not fits(tuple(waiting.user_attrs["job"])):
+            continue
+        number = trial_id(storage, study, waiting.number)
+        try:
+            if storage.set_trial_state_values(number, TrialState.RUNNING):
+                return optuna.trial.Trial(study, number)
+        except UpdateFinishedTrialError:
+            continue  # another worker took it and finished it meanwhile
+    return None
+
+
+def time_left_check(deadline: float, results: Path) -> Callable[[tuple], bool]:
+    """Whether a run is expected to finish before ``deadline`` (its estimate from finished runs,
+    :func:`benchmarks.paper.estimate`, times ``SLACK``); a run with no estimate, or only a lower
+    bound, is not: a run that does not finish is lost with the machine."""
+    cpu = cpu_model()
+
+    def fits(job: tuple) -> bool:
+        minutes = cell_minutes(finished_runs(job[4], results), cpu)
+        m, mark = estimate(job, minutes, cell_minutes(finished_runs("laptop", results), cpu))
+        return m is not None and mark != "≥" and time.time() + 60 * SLACK * m <= deadline
+
+    return fits
+
+
 def work(
-    study: optuna.Study, storage: BaseStorage, results: Path = RESULTS, runs: Path = Path("runs"), log: Any = print
+    study: optuna.Study,
+    storage: BaseStorage,
+    results: Path = RESULTS,
+    runs: Path = Path("runs"),
+    log: Any = print,
+    time_limit: float | None = None,
 ) -> list[str]:
-    """Run the grid's waiting trials until none is left; returns the runs this worker finished."""
+    """Run the grid's waiting trials until none is left, or, with a ``time_limit`` (minutes), until
+    none that is left is expected to finish within it; returns the runs this worker finished."""
+    fits = (lambda job: True) if time_limit is None else time_left_check(time.time() + 60 * time_limit, results)
     finished = []
     while True:
         for name in requeue_dead_workers_runs(study, storage):
@@ -126,11 +173,11 @@ def work(
                 return finished
             time.sleep(1.0)  # another worker's run may yet die and come back to the queue
             continue
-        trial = study.ask()
+        trial = take_run(study, storage, fits)
+        if trial is None:
+            log("no waiting run is expected to finish in the time left (python -m benchmarks.paper --plan)")
+            return finished
         trial.set_user_attr("worker", worker_name())
-        if "job" not in trial.user_attrs:  # another worker took the last waiting run first
-            study.tell(trial, state=TrialState.FAIL)
-            continue
         job = tuple(trial.user_attrs["job"])
         log(f"{job_name(job)}: running")
         try:
@@ -193,9 +240,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--tuned", action="store_true", help="submit the tuned cells of the methods whose study has finished"
     )
+    parser.add_argument(
+        "--time-limit",
+        type=float,
+        help="work: minutes this worker may run (a batch job's allocation); it starts only the runs"
+        " that finished runs say will end within it, and stops when none of those is left",
+    )
     parser.add_argument("--results", type=Path, default=RESULTS)
     parser.add_argument("--runs", type=Path, default=Path("runs"))
     args = parser.parse_args(argv)
+    if args.time_limit is not None and args.time_limit <= 0:
+        parser.error(f"--time-limit is in minutes and must be positive, got {args.time_limit}")
     if args.command != "submit" and args.storage.endswith(".log") and not Path(args.storage).is_file():
         parser.error(f"no grid in {args.storage}: `submit` one there first (or give the --storage it was submitted to)")
     storage = grid_storage(args.storage)
@@ -212,7 +267,7 @@ def main(argv: list[str] | None = None) -> None:
     elif args.command == "status":
         print(status(study))
     elif args.command == "work":
-        finished = work(study, storage, args.results, args.runs)
+        finished = work(study, storage, args.results, args.runs, time_limit=args.time_limit)
         print(f"this worker finished {len(finished)} runs")
     else:
         print(f"wrote {', '.join(collect(study, args.results)) or 'nothing'}")

@@ -193,21 +193,30 @@ def runs_to_go(jobs: list[tuple], done: dict[str, dict]) -> list[tuple]:
 FROM_LAPTOP = "from the laptop budget's by its agent-steps alone (a larger batch costs more per update)"
 
 
+def estimate(
+    job: tuple, minutes: dict[tuple[str, str], float], lower: dict[tuple[str, str], float]
+) -> tuple[float | None, str]:
+    """``job``'s expected minutes (:func:`expected_minutes`) and how they were found: "" measured on
+    its siblings, "~" scaled from another method's, "≥" the laptop budget's ``lower`` times the
+    ratio of agent-steps (a bound, for a cell of another budget with no sibling to go by)."""
+    m, scaled = expected_minutes(job, minutes)
+    if m is not None:
+        return m, "~" if scaled else ""
+    if (m := expected_minutes(job, lower)[0]) is None:
+        return None, ""
+    algo, task, n_agents, seed, budget, _ = job
+    m *= cell_config(algo, task, n_agents, seed, budget)["timesteps"]
+    return m / cell_config(algo, task, n_agents, seed, "laptop")["timesteps"], "≥"
+
+
 def plan(todo: list[tuple], done: dict[str, dict], workers: int, laptop: dict[str, dict] | None = None) -> str:
     """The runs still to go, each with its expected minutes, so that a session can pick what fits.
     ``laptop``: the laptop budget's runs, for a cell of another budget with no sibling to go by."""
     cpu = cpu_model()
-    minutes = cell_minutes(done, cpu)
-    lower = cell_minutes(laptop or {}, cpu)
+    minutes, lower = cell_minutes(done, cpu), cell_minutes(laptop or {}, cpu)
     lines, known = [], []
     for job in todo:
-        m, scaled = expected_minutes(job, minutes)
-        mark = "~" if scaled else ""
-        if m is None and (m := expected_minutes(job, lower)[0]) is not None:
-            algo, task, n_agents, seed, budget, _ = job
-            m *= cell_config(algo, task, n_agents, seed, budget)["timesteps"]
-            m /= cell_config(algo, task, n_agents, seed, "laptop")["timesteps"]
-            mark = "≥"
+        m, mark = estimate(job, minutes, lower)
         lines.append(f"{job_name(job)}: " + ("? min" if m is None else f"{mark}{m:.0f} min"))
         known += [] if m is None else [m]
     lines.append(

@@ -103,3 +103,41 @@ def test_status_says_what_waits_runs_and_failed_and_a_missing_grid_is_refused(tm
     assert "1 waiting, 0 running, 0 done, 1 failed" in out
     assert "failed: smoke/sac-navigation3-seed0 (ValueError: a bug)" in out
     assert "next: smoke/sac-navigation3-seed1" in out
+
+
+def test_a_worker_with_a_time_limit_runs_only_what_fits_and_leaves_the_rest_queued(tmp_path, monkeypatch):
+    import benchmarks.grid as grid_module
+    from benchmarks.grid import grid_storage, open_grid, work
+    from sb3_hgat.provenance import cpu_model, provenance
+
+    results = tmp_path / "results"
+    folder = results / "paper_runs" / "smoke"
+    folder.mkdir(parents=True)
+    for name, minutes in [("sac-navigation3-seed0", 100.0), ("ppo-navigation3-seed0", 1.0)]:  # the siblings
+        run = {"success_rate": 0.5, "minutes": minutes, "cpus": [cpu_model()], "settings": {}}
+        (folder / f"{name}.json").write_text(json.dumps(dict(run, provenance=provenance())))
+    storage = str(tmp_path / "g.log")
+    for method in ["sac", "maddpg", "ppo"]:  # 100 min, no estimate, 1 min: in this order
+        argv = ["--storage", storage, "--budget", "smoke", "--methods", method, "--tasks", "navigation3"]
+        main(["submit", *argv, "--seeds", "1", "--results", str(results)])
+
+    def run_cell(job, results, runs):  # a run that takes no time, writing its JSON as run_cell does
+        name = grid_module.job_name(job)
+        (results / "paper_runs" / job[4] / f"{name}.json").write_text(json.dumps({"success_rate": 1.0}))
+        return name
+
+    monkeypatch.setattr(grid_module, "run_cell", run_cell)
+    said = []
+    study = open_grid(grid_storage(storage), "paper-grid")
+    assert work(study, grid_storage(storage), results, tmp_path / "runs", said.append, time_limit=10) == [
+        "ppo-navigation3-seed1"  # the later run that fits, over the earlier ones that do not or cannot tell
+    ]
+    assert "no waiting run is expected to finish in the time left" in said[-1]
+    waiting = study.get_trials(states=(TrialState.WAITING,))
+    assert [t.user_attrs["name"] for t in waiting] == ["sac-navigation3-seed1", "maddpg-navigation3-seed1"]
+    assert work(study, grid_storage(storage), results, tmp_path / "runs", said.append) == [  # no limit: in order
+        "sac-navigation3-seed1",
+        "maddpg-navigation3-seed1",
+    ]
+    with pytest.raises(SystemExit):
+        main(["work", "--storage", storage, "--time-limit", "0"])
