@@ -196,12 +196,18 @@ FROM_LAPTOP = "from the laptop budget's by its agent-steps alone (a larger batch
 def estimate(
     job: tuple, minutes: dict[tuple[str, str], float], lower: dict[tuple[str, str], float]
 ) -> tuple[float | None, str]:
-    """``job``'s expected minutes (:func:`expected_minutes`) and how they were found: "" measured on
-    its siblings, "~" scaled from another method's, "≥" the laptop budget's ``lower`` times the
-    ratio of agent-steps (a bound, for a cell of another budget with no sibling to go by)."""
+    """``job``'s expected minutes and how they were found, from ``minutes`` (its budget's finished
+    runs) and ``lower`` (the laptop budget's): "" its siblings' (:func:`expected_minutes`); "~"
+    scaled, from another method's on its cell, or from its own laptop run times the ratio of the
+    budgets' minutes that other methods took on the cell; "≥" its laptop run times the agent-steps'
+    ratio, for a cell of another budget where no method has run yet."""
     m, scaled = expected_minutes(job, minutes)
     if m is not None:
         return m, "~" if scaled else ""
+    method, cell = re.sub(r"-seed\d+", "", job_name(job)).split("-", 1)
+    ratios = [minutes[key] / lower[key] for key in minutes if key[1] == cell and key in lower]
+    if (method, cell) in lower and ratios:
+        return lower[method, cell] * float(np.mean(ratios)), "~"
     if (m := expected_minutes(job, lower)[0]) is None:
         return None, ""
     algo, task, n_agents, seed, budget, _ = job
@@ -223,6 +229,7 @@ def plan(todo: list[tuple], done: dict[str, dict], workers: int, laptop: dict[st
         f"{len(todo)} runs; the {len(known)} with an estimate about {sum(known):.0f} min of one core"
         f" ({sum(known) / max(1, workers):.0f} min on {max(1, workers)} workers), from finished siblings'"
         f" minutes (on {cpu} where they ran on it), ~ where scaled from another method's on the same cell"
+        " (or from its laptop run, by the ratio of the two budgets' minutes of the methods that ran both)"
         + (f", ≥ {FROM_LAPTOP}" if lower else "")
     )
     return "\n".join(lines)
