@@ -140,14 +140,14 @@ def take_run(study: optuna.Study, storage: BaseStorage, fits: Callable[[tuple], 
 
 def time_left_check(deadline: float, results: Path) -> Callable[[tuple], bool]:
     """Whether a run is expected to finish before ``deadline`` (its estimate from finished runs,
-    :func:`benchmarks.paper.estimate`, times ``SLACK``); a run with no estimate, or only a lower
-    bound, is not: a run that does not finish is lost with the machine."""
+    :func:`benchmarks.paper.estimate`, times ``SLACK``); a run with no estimate, or only the
+    agent-steps' guess, is not: a run that does not finish is lost with the machine."""
     cpu = cpu_model()
 
     def fits(job: tuple) -> bool:
         minutes = cell_minutes(finished_runs(job[4], results), cpu)
         m, mark = estimate(job, minutes, cell_minutes(finished_runs("laptop", results), cpu))
-        return m is not None and mark != "≥" and time.time() + 60 * SLACK * m <= deadline
+        return m is not None and mark != "≈" and time.time() + 60 * SLACK * m <= deadline
 
     return fits
 

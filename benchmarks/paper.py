@@ -190,7 +190,10 @@ def runs_to_go(jobs: list[tuple], done: dict[str, dict]) -> list[tuple]:
     return [job for job in jobs if job_name(job) not in done or not has_provenance(done[job_name(job)])]
 
 
-FROM_LAPTOP = "from the laptop budget's by its agent-steps alone (a larger batch costs more per update)"
+FROM_LAPTOP = (
+    "from the laptop budget's by its agent-steps alone (a guess: a larger batch costs more per update,"
+    " fewer evaluations less)"
+)
 
 
 def estimate(
@@ -199,8 +202,8 @@ def estimate(
     """``job``'s expected minutes and how they were found, from ``minutes`` (its budget's finished
     runs) and ``lower`` (the laptop budget's): "" its siblings' (:func:`expected_minutes`); "~"
     scaled, from another method's on its cell, or from its own laptop run times the ratio of the
-    budgets' minutes that other methods took on the cell; "≥" its laptop run times the agent-steps'
-    ratio, for a cell of another budget where no method has run yet."""
+    budgets' minutes that other methods took on the cell; "≈" its laptop run times the agent-steps'
+    ratio, a guess for a cell of another budget where no method has run yet."""
     m, scaled = expected_minutes(job, minutes)
     if m is not None:
         return m, "~" if scaled else ""
@@ -212,7 +215,7 @@ def estimate(
         return None, ""
     algo, task, n_agents, seed, budget, _ = job
     m *= cell_config(algo, task, n_agents, seed, budget)["timesteps"]
-    return m / cell_config(algo, task, n_agents, seed, "laptop")["timesteps"], "≥"
+    return m / cell_config(algo, task, n_agents, seed, "laptop")["timesteps"], "≈"
 
 
 def plan(todo: list[tuple], done: dict[str, dict], workers: int, laptop: dict[str, dict] | None = None) -> str:
@@ -230,7 +233,7 @@ def plan(todo: list[tuple], done: dict[str, dict], workers: int, laptop: dict[st
         f" ({sum(known) / max(1, workers):.0f} min on {max(1, workers)} workers), from finished siblings'"
         f" minutes (on {cpu} where they ran on it), ~ where scaled from another method's on the same cell"
         " (or from its laptop run, by the ratio of the two budgets' minutes of the methods that ran both)"
-        + (f", ≥ {FROM_LAPTOP}" if lower else "")
+        + (f", ≈ {FROM_LAPTOP}" if lower else "")
     )
     return "\n".join(lines)
 

@@ -411,7 +411,7 @@ def test_tuned_rows_are_table_1s_and_a_leader_is_named_without_nested_parenthese
     ]
 
 
-def test_a_plan_at_the_paper_budget_scales_the_laptop_runs_by_agent_steps_as_a_lower_bound(tmp_path, capsys):
+def test_a_plan_at_the_paper_budget_scales_the_laptop_runs_by_agent_steps_as_a_guess(tmp_path, capsys):
     folder = tmp_path / "results" / "paper_runs" / "laptop"
     folder.mkdir(parents=True)
     run = {"seed": 0, "minutes": 6.0, "cpus": [cpu_model()], "settings": {}, "provenance": provenance()}
@@ -419,8 +419,8 @@ def test_a_plan_at_the_paper_budget_scales_the_laptop_runs_by_agent_steps_as_a_l
     argv = ["--table", "1", "--budget", "paper", "--tasks", "navigation3", "--methods", "maddpg", "sac", "--seeds", "0"]
     main([*argv, "--plan", "--results", str(tmp_path / "results"), "--runs", str(tmp_path / "runs")])
     out = capsys.readouterr().out
-    assert "maddpg-navigation3-seed0: ≥50 min" in out  # 6 min x 3.75M / 450k agent-steps
-    assert "sac-navigation3-seed0: ? min" in out and "≥ from the laptop budget's" in out
+    assert "maddpg-navigation3-seed0: ≈50 min" in out  # 6 min x 3.75M / 450k agent-steps
+    assert "sac-navigation3-seed0: ? min" in out and "≈ from the laptop budget's" in out
 
 
 def test_a_plan_at_the_paper_budget_scales_a_laptop_run_by_what_another_method_took_at_both(tmp_path, capsys):
