@@ -5,6 +5,7 @@
     python -m benchmarks.grid collect --storage runs/grid.log       # the results where --aggregate-only reads them
     python -m benchmarks.grid status --storage runs/grid.log        # waiting, running (whose), done, failed (why)
     python -m benchmarks.grid submit --tuned --storage runs/grid.log  # the tuned cells of finished studies
+    python -m benchmarks.grid withdraw --storage runs/grid.log paper/maac-navigation3-seed0  # out of the queue
 
 ``submit`` puts every run of the grid that is neither finished nor queued into the study as a waiting
 trial. Each ``work`` process takes waiting trials one at a time (the storage hands each to one worker
@@ -207,6 +208,34 @@ def collect(study: optuna.Study, results: Path = RESULTS) -> list[str]:
     return written
 
 
+def withdraw(study: optuna.Study, storage: BaseStorage, labels: list[str]) -> list[str]:
+    """Take waiting runs, named ``budget/name`` as :func:`status` shows them, out of the queue
+    (failed, "withdrawn"; ``submit`` queues them again); a name that waits nowhere is an error."""
+    waiting = {
+        label(t): t for t in study.get_trials(deepcopy=False, states=(TrialState.WAITING,)) if "job" in t.user_attrs
+    }
+    unknown = [name for name in labels if name not in waiting]
+    if unknown:
+        raise ValueError(
+            f"not waiting in the grid: {', '.join(unknown)} (`status` lists the waiting runs as budget/name)"
+        )
+    withdrawn = []
+    for name in labels:
+        number = trial_id(storage, study, waiting[name].number)
+        try:
+            storage.set_trial_user_attr(number, "fail_reason", "withdrawn")
+            storage.set_trial_state_values(number, TrialState.FAIL)
+        except UpdateFinishedTrialError:
+            continue  # a worker took it and finished it meanwhile
+        withdrawn.append(name)
+    return withdrawn
+
+
+def label(trial: optuna.trial.FrozenTrial) -> str:
+    """A grid run's name with its budget (a cell may be in the grid at two budgets)."""
+    return f"{trial.user_attrs['job'][4]}/{trial.user_attrs['name']}"
+
+
 def status(study: optuna.Study) -> str:
     """What the grid holds: its runs waiting (in the order workers take them), running (and whose),
     done and failed (with why), a line each; a run failed and queued again counts once as failed."""
@@ -218,9 +247,6 @@ def status(study: optuna.Study) -> str:
         f" {len(by_state[TrialState.FAIL])} failed"
     ]
 
-    def label(trial: optuna.trial.FrozenTrial) -> str:  # budget/name: a cell may be in the grid at two budgets
-        return f"{trial.user_attrs['job'][4]}/{trial.user_attrs['name']}"
-
     lines += [f"running: {label(t)} ({t.user_attrs.get('worker', 'no worker named')})" for t in running]
     lines += [f"failed: {label(t)} ({t.user_attrs.get('fail_reason', '')})" for t in by_state[TrialState.FAIL]]
     lines += [f"next: {', '.join(map(label, waiting[:10]))}" + (" ..." if len(waiting) > 10 else "")]
@@ -229,7 +255,8 @@ def status(study: optuna.Study) -> str:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("command", choices=["submit", "work", "collect", "status"])
+    parser.add_argument("command", choices=["submit", "work", "collect", "status", "withdraw"])
+    parser.add_argument("names", nargs="*", help="withdraw: the waiting runs to take out, as budget/name")
     parser.add_argument("--storage", required=True, help="a journal file (*.log) or a postgresql:// URL")
     parser.add_argument("--study-name", default="paper-grid")
     parser.add_argument("--table", type=int, choices=[1, 2, 3], default=1)
@@ -248,7 +275,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--results", type=Path, default=RESULTS)
     parser.add_argument("--runs", type=Path, default=Path("runs"))
-    args = parser.parse_args(argv)
+    args = parser.parse_intermixed_args(argv)  # the names may come after the options
     if args.time_limit is not None and args.time_limit <= 0:
         parser.error(f"--time-limit is in minutes and must be positive, got {args.time_limit}")
     if args.command != "submit" and args.storage.endswith(".log") and not Path(args.storage).is_file():
@@ -266,6 +293,11 @@ def main(argv: list[str] | None = None) -> None:
         print(f"queued {len(new)} runs: {', '.join(map(job_name, new)) or 'none'}")
     elif args.command == "status":
         print(status(study))
+    elif args.command == "withdraw":
+        try:
+            print(f"withdrew {', '.join(withdraw(study, storage, args.names)) or 'nothing'}")
+        except ValueError as error:
+            parser.error(str(error))
     elif args.command == "work":
         finished = work(study, storage, args.results, args.runs, time_limit=args.time_limit)
         print(f"this worker finished {len(finished)} runs")

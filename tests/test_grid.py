@@ -141,3 +141,21 @@ def test_a_worker_with_a_time_limit_runs_only_what_fits_and_leaves_the_rest_queu
     ]
     with pytest.raises(SystemExit):
         main(["work", "--storage", storage, "--time-limit", "0"])
+
+
+def test_withdraw_takes_a_waiting_run_out_of_the_queue_and_refuses_a_name_that_waits_nowhere(tmp_path, capsys):
+    storage = str(tmp_path / "g.log")
+    argv = ["--storage", storage, "--budget", "smoke", "--methods", "sac", "--tasks", "navigation3"]
+    main(["submit", *argv, "--seeds", "0", "1", "--results", str(tmp_path / "results")])
+    main(["withdraw", "--storage", storage, "smoke/sac-navigation3-seed0"])
+    assert "withdrew smoke/sac-navigation3-seed0" in capsys.readouterr().out
+    main(["status", "--storage", storage])
+    out = capsys.readouterr().out
+    assert "1 waiting, 0 running, 0 done, 1 failed" in out and "next: smoke/sac-navigation3-seed1" in out
+    with pytest.raises(SystemExit):
+        main(["withdraw", "--storage", storage, "smoke/sac-navigation3-seed0", "smoke/sac-navigation3-seed1"])
+    assert "not waiting in the grid: smoke/sac-navigation3-seed0" in capsys.readouterr().err
+    main(["status", "--storage", storage])
+    assert "next: smoke/sac-navigation3-seed1" in capsys.readouterr().out  # nothing withdrawn by the refused call
+    main(["submit", *argv, "--seeds", "0", "1", "--results", str(tmp_path / "results")])
+    assert "queued 1 runs: sac-navigation3-seed0" in capsys.readouterr().out  # submitted again, it waits again
