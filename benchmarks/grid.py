@@ -222,11 +222,13 @@ def withdraw(study: optuna.Study, storage: BaseStorage, labels: list[str]) -> li
     withdrawn = []
     for name in labels:
         number = trial_id(storage, study, waiting[name].number)
+        if storage.get_trial(number).state != TrialState.WAITING:
+            continue  # a worker took it meanwhile: it runs
         try:
             storage.set_trial_user_attr(number, "fail_reason", "withdrawn")
             storage.set_trial_state_values(number, TrialState.FAIL)
         except UpdateFinishedTrialError:
-            continue  # a worker took it and finished it meanwhile
+            continue  # and finished it
         withdrawn.append(name)
     return withdrawn
 
