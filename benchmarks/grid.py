@@ -36,6 +36,7 @@ on any machine that reaches the storage.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import time
 import warnings
@@ -144,10 +145,10 @@ def time_left_check(deadline: float, results: Path) -> Callable[[tuple], bool]:
     :func:`benchmarks.paper.estimate`, times ``SLACK``); a run with no estimate, or only the
     agent-steps' guess, is not: a run that does not finish is lost with the machine."""
     cpu = cpu_model()
+    minutes = functools.cache(lambda budget: cell_minutes(finished_runs(budget, results), cpu))  # read once
 
     def fits(job: tuple) -> bool:
-        minutes = cell_minutes(finished_runs(job[4], results), cpu)
-        m, mark = estimate(job, minutes, cell_minutes(finished_runs("laptop", results), cpu))
+        m, mark = estimate(job, minutes(job[4]), minutes("laptop"))
         return m is not None and mark != "≈" and time.time() + 60 * SLACK * m <= deadline
 
     return fits
@@ -163,7 +164,7 @@ def work(
 ) -> list[str]:
     """Run the grid's waiting trials until none is left, or, with a ``time_limit`` (minutes), until
     none that is left is expected to finish within it; returns the runs this worker finished."""
-    fits = (lambda job: True) if time_limit is None else time_left_check(time.time() + 60 * time_limit, results)
+    deadline = None if time_limit is None else time.time() + 60 * time_limit
     finished = []
     while True:
         for name in requeue_dead_workers_runs(study, storage):
@@ -174,6 +175,7 @@ def work(
                 return finished
             time.sleep(1.0)  # another worker's run may yet die and come back to the queue
             continue
+        fits = (lambda job: True) if deadline is None else time_left_check(deadline, results)  # today's runs
         trial = take_run(study, storage, fits)
         if trial is None:
             log("no waiting run is expected to finish in the time left (python -m benchmarks.paper --plan)")
