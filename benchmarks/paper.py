@@ -156,12 +156,17 @@ def tuned_settings(algo: str, task: str, n_agents: int, budget: str, results: Pa
     return yaml.safe_load(path.read_text())
 
 
+def method_and_cell(name: str) -> tuple[str, str]:
+    """A run's method and cell from its name: ``maac-navigation3-seed0`` -> ("maac", "navigation3")."""
+    method, cell = re.sub(r"-seed\d+", "", name).split("-", 1)
+    return method, cell
+
+
 def cell_minutes(done: dict[str, dict], cpu: str) -> dict[tuple[str, str], float]:
     """Mean minutes of each (method, cell) over its finished seeds, those on ``cpu`` where any ran on it."""
     cells: dict[tuple[str, str], list[dict]] = {}
     for name, run in done.items():
-        method, cell = re.sub(r"-seed\d+", "", name).split("-", 1)
-        cells.setdefault((method, cell), []).append(run)
+        cells.setdefault(method_and_cell(name), []).append(run)
     return {
         key: float(np.mean([run["minutes"] for run in [r for r in runs if r.get("cpus") == [cpu]] or runs]))
         for key, runs in cells.items()
@@ -173,7 +178,7 @@ def expected_minutes(job: tuple, minutes: dict[tuple[str, str], float]) -> tuple
     its finished siblings (same method and cell, other seeds); failing those, another method's
     minutes on this cell times the ratio of the two methods' minutes on a cell both finished
     (averaged over such pairs); None where neither exists."""
-    method, cell = re.sub(r"-seed\d+", "", job_name(job)).split("-", 1)
+    method, cell = method_and_cell(job_name(job))
     if (method, cell) in minutes:
         return minutes[method, cell], False
     scaled = [
@@ -197,21 +202,21 @@ FROM_LAPTOP = (
 
 
 def estimate(
-    job: tuple, minutes: dict[tuple[str, str], float], lower: dict[tuple[str, str], float]
+    job: tuple, minutes: dict[tuple[str, str], float], laptop: dict[tuple[str, str], float]
 ) -> tuple[float | None, str]:
     """``job``'s expected minutes and how they were found, from ``minutes`` (its budget's finished
-    runs) and ``lower`` (the laptop budget's): "" its siblings' (:func:`expected_minutes`); "~"
+    runs) and ``laptop`` (the laptop budget's): "" its siblings' (:func:`expected_minutes`); "~"
     scaled, from another method's on its cell, or from its own laptop run times the ratio of the
     budgets' minutes that other methods took on the cell; "≈" its laptop run times the agent-steps'
     ratio, a guess for a cell of another budget where no method has run yet."""
     m, scaled = expected_minutes(job, minutes)
     if m is not None:
         return m, "~" if scaled else ""
-    method, cell = re.sub(r"-seed\d+", "", job_name(job)).split("-", 1)
-    ratios = [minutes[key] / lower[key] for key in minutes if key[1] == cell and key in lower]
-    if (method, cell) in lower and ratios:
-        return lower[method, cell] * float(np.mean(ratios)), "~"
-    if (m := expected_minutes(job, lower)[0]) is None:
+    method, cell = method_and_cell(job_name(job))
+    ratios = [minutes[key] / laptop[key] for key in minutes if key[1] == cell and key in laptop]
+    if (method, cell) in laptop and ratios:
+        return laptop[method, cell] * float(np.mean(ratios)), "~"
+    if (m := expected_minutes(job, laptop)[0]) is None:
         return None, ""
     algo, task, n_agents, seed, budget, _ = job
     m *= cell_config(algo, task, n_agents, seed, budget)["timesteps"]
@@ -222,10 +227,10 @@ def plan(todo: list[tuple], done: dict[str, dict], workers: int, laptop: dict[st
     """The runs still to go, each with its expected minutes, so that a session can pick what fits.
     ``laptop``: the laptop budget's runs, for a cell of another budget with no sibling to go by."""
     cpu = cpu_model()
-    minutes, lower = cell_minutes(done, cpu), cell_minutes(laptop or {}, cpu)
+    minutes, laptop_minutes = cell_minutes(done, cpu), cell_minutes(laptop or {}, cpu)
     lines, known = [], []
     for job in todo:
-        m, mark = estimate(job, minutes, lower)
+        m, mark = estimate(job, minutes, laptop_minutes)
         lines.append(f"{job_name(job)}: " + ("? min" if m is None else f"{mark}{m:.0f} min"))
         known += [] if m is None else [m]
     lines.append(
@@ -233,7 +238,7 @@ def plan(todo: list[tuple], done: dict[str, dict], workers: int, laptop: dict[st
         f" ({sum(known) / max(1, workers):.0f} min on {max(1, workers)} workers), from finished siblings'"
         f" minutes (on {cpu} where they ran on it), ~ where scaled from another method's on the same cell"
         " (or from its laptop run, by the ratio of the two budgets' minutes of the methods that ran both)"
-        + (f", ≈ {FROM_LAPTOP}" if lower else "")
+        + (f", ≈ {FROM_LAPTOP}" if laptop_minutes else "")
     )
     return "\n".join(lines)
 
