@@ -224,13 +224,13 @@ def withdraw(study: optuna.Study, storage: BaseStorage, labels: list[str]) -> li
     withdrawn = []
     for name in labels:
         number = trial_id(storage, study, waiting[name].number)
-        if storage.get_trial(number).state != TrialState.WAITING:
-            continue  # a worker took it meanwhile: it runs
-        try:
-            storage.set_trial_user_attr(number, "fail_reason", "withdrawn")
-            storage.set_trial_state_values(number, TrialState.FAIL)
+        try:  # claimed as a worker claims it (to RUNNING from WAITING only), so no worker can take it now
+            if not storage.set_trial_state_values(number, TrialState.RUNNING):
+                continue  # a worker took it meanwhile: it runs
         except UpdateFinishedTrialError:
             continue  # and finished it
+        storage.set_trial_user_attr(number, "fail_reason", "withdrawn")
+        storage.set_trial_state_values(number, TrialState.FAIL)
         withdrawn.append(name)
     return withdrawn
 

@@ -159,3 +159,24 @@ def test_withdraw_takes_a_waiting_run_out_of_the_queue_and_refuses_a_name_that_w
     assert "next: smoke/sac-navigation3-seed1" in capsys.readouterr().out  # nothing withdrawn by the refused call
     main(["submit", *argv, "--seeds", "0", "1", "--results", str(tmp_path / "results")])
     assert "queued 1 runs: sac-navigation3-seed0" in capsys.readouterr().out  # submitted again, it waits again
+
+
+def test_withdraw_leaves_a_run_that_a_worker_claims_meanwhile_running(tmp_path):
+    from benchmarks.grid import grid_storage, open_grid, take_run, withdraw
+
+    storage = grid_storage(str(tmp_path / "g.log"))
+    study = open_grid(storage, "paper-grid")
+    argv = ["--storage", str(tmp_path / "g.log"), "--budget", "smoke", "--methods", "sac", "--tasks", "navigation3"]
+    main(["submit", *argv, "--seeds", "0", "--results", str(tmp_path / "results")])
+    update, claims = storage.set_trial_state_values, []
+
+    def worker_claims_first(trial_id, state, values=None):  # between withdraw's read of the queue and its write
+        if not claims:
+            claims.append(None)
+            claims[0] = take_run(study, storage, lambda job: True)
+        return update(trial_id, state, values)
+
+    storage.set_trial_state_values = worker_claims_first
+    assert withdraw(study, storage, ["smoke/sac-navigation3-seed0"]) == []
+    (trial,) = study.get_trials()
+    assert claims[0] is not None and trial.state == TrialState.RUNNING and "fail_reason" not in trial.user_attrs
