@@ -196,8 +196,8 @@ def runs_to_go(jobs: list[tuple], done: dict[str, dict]) -> list[tuple]:
 
 
 FROM_LAPTOP = (
-    "from the laptop budget's by its agent-steps alone (a guess: a larger batch costs more per update,"
-    " fewer evaluations less)"
+    "from the method's laptop run by the ratio of the budgets' minutes of the methods that ran both,"
+    " else by its agent-steps (a guess: a larger batch makes one method's update dearer than another's)"
 )
 
 
@@ -206,16 +206,17 @@ def estimate(
 ) -> tuple[float | None, str]:
     """``job``'s expected minutes and how they were found, from ``minutes`` (its budget's finished
     runs) and ``laptop`` (the laptop budget's): "" its siblings' (:func:`expected_minutes`); "~"
-    scaled, from another method's on its cell, or from its own laptop run times the ratio of the
-    budgets' minutes that other methods took on the cell; "≈" its laptop run times the agent-steps'
-    ratio, a guess for a cell of another budget where no method has run yet."""
+    scaled from another method's on its cell; "≈" a guess for a method that has not run at the
+    budget yet: its laptop run times the ratio of the budgets' minutes that other methods took on
+    the cell, or, where none ran both, the agent-steps' ratio. A guess, because a budget's larger
+    batch makes one method's update dearer than another's (``results.md``'s paper-budget minutes)."""
     m, scaled = expected_minutes(job, minutes)
     if m is not None:
         return m, "~" if scaled else ""
     method, cell = method_and_cell(job_name(job))
     ratios = [minutes[key] / laptop[key] for key in minutes if key[1] == cell and key in laptop]
     if (method, cell) in laptop and ratios:
-        return laptop[method, cell] * float(np.mean(ratios)), "~"
+        return laptop[method, cell] * float(np.mean(ratios)), "≈"
     if (m := expected_minutes(job, laptop)[0]) is None:
         return None, ""
     algo, task, n_agents, seed, budget, _ = job
@@ -237,7 +238,6 @@ def plan(todo: list[tuple], done: dict[str, dict], workers: int, laptop: dict[st
         f"{len(todo)} runs; the {len(known)} with an estimate about {sum(known):.0f} min of one core"
         f" ({sum(known) / max(1, workers):.0f} min on {max(1, workers)} workers), from finished siblings'"
         f" minutes (on {cpu} where they ran on it), ~ where scaled from another method's on the same cell"
-        " (or from its laptop run, by the ratio of the two budgets' minutes of the methods that ran both)"
         + (f", ≈ {FROM_LAPTOP}" if laptop_minutes else "")
     )
     return "\n".join(lines)

@@ -420,10 +420,10 @@ def test_a_plan_at_the_paper_budget_scales_the_laptop_runs_by_agent_steps_as_a_g
     main([*argv, "--plan", "--results", str(tmp_path / "results"), "--runs", str(tmp_path / "runs")])
     out = capsys.readouterr().out
     assert "maddpg-navigation3-seed0: ≈50 min" in out  # 6 min x 3.75M / 450k agent-steps
-    assert "sac-navigation3-seed0: ? min" in out and "≈ from the laptop budget's" in out
+    assert "sac-navigation3-seed0: ? min" in out and "≈ from the method's laptop run" in out
 
 
-def test_a_plan_at_the_paper_budget_scales_a_laptop_run_by_what_another_method_took_at_both(tmp_path, capsys):
+def test_a_plan_at_the_paper_budget_guesses_from_a_laptop_run_by_what_another_method_took_at_both(tmp_path, capsys):
     results = tmp_path / "results"
     run = {"seed": 0, "cpus": [cpu_model()], "settings": {}, "provenance": provenance()}
     for budget, method, minutes in [("laptop", "maddpg", 6.0), ("laptop", "ppo", 2.0), ("paper", "ppo", 16.0)]:
@@ -432,4 +432,4 @@ def test_a_plan_at_the_paper_budget_scales_a_laptop_run_by_what_another_method_t
         path.write_text(json.dumps(dict(run, minutes=minutes)))
     argv = ["--table", "1", "--budget", "paper", "--tasks", "navigation3", "--methods", "maddpg", "--seeds", "0"]
     main([*argv, "--plan", "--results", str(results), "--runs", str(tmp_path / "runs")])
-    assert "maddpg-navigation3-seed0: ~48 min" in capsys.readouterr().out  # 6 min x PPO's 16 / 2
+    assert "maddpg-navigation3-seed0: ≈48 min" in capsys.readouterr().out  # 6 min x PPO's 16 / 2: a guess
