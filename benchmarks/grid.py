@@ -3,6 +3,7 @@
     python -m benchmarks.grid submit --table 1 --storage runs/grid.log [--budget laptop] [--methods ..] [--seeds ..]
     python -m benchmarks.grid work --storage runs/grid.log          # as many workers as you like, anywhere
     python -m benchmarks.grid collect --storage runs/grid.log       # the results where --aggregate-only reads them
+    python -m benchmarks.grid work --storage runs/grid.log --time-limit 170 --in-pieces  # a long run, a piece a job
     python -m benchmarks.grid status --storage runs/grid.log        # waiting, running (whose), done, failed (why)
     python -m benchmarks.grid submit --tuned --storage runs/grid.log  # the tuned cells of finished studies
     python -m benchmarks.grid withdraw --storage runs/grid.log paper/maac-navigation3-seed0  # out of the queue
@@ -17,8 +18,10 @@ shared (one host, or a shared file system; elsewhere it starts over). ``collect`
 finished trial's result as the run JSON that ``benchmarks.paper --aggregate-only`` reads.
 ``work --time-limit M`` (a batch job's allocation, or a session's time) starts only runs that its
 finished siblings say will end within M minutes, taking a later run in the queue that fits over
-an earlier one that does not, and stops when no waiting run fits: a run cut off by the end of a
-machine's time is lost unless its folder outlives it.
+an earlier one that does not, and stops when no waiting run fits. A run still going near the end
+of M stops at a checkpoint and waits in the queue again (paused), where the next worker goes on
+with it if its run folder outlives the machine (one host, a shared file system); with
+``--in-pieces`` the worker also starts runs too long for M, to be done in such pieces.
 
 Storage: a journal file (``*.log``) for processes on one host, ``postgresql://...`` across machines
 (the ``[postgres]`` extra).
@@ -61,6 +64,7 @@ from benchmarks.paper import (
     runs_to_go,
 )
 from sb3_hgat.provenance import cpu_model
+from sb3_hgat.training import TrainingPaused
 from sb3_hgat.tune.storage import heartbeat, is_dead, open_storage, trial_id, worker_name
 
 QUEUED = (TrialState.WAITING, TrialState.RUNNING, TrialState.COMPLETE)
@@ -123,6 +127,9 @@ def grid_storage(spec: str) -> BaseStorage:
 
 
 SLACK = 1.25  # minutes vary with the CPU and the host's load: a worker with a time limit keeps a quarter spare
+SAVE_MINUTES = 2.0  # a run paused at the time limit stops this long before it, to save its checkpoint and buffer
+SHORTEST_PIECE = 10.0  # minutes: a piece shorter than this spends more on starting and saving than it trains
+PAUSABLE = ("train", "tuned")  # the kinds of run that stop at a checkpoint on time (not a curriculum, not BenchMARL's)
 
 
 def take_run(study: optuna.Study, storage: BaseStorage, fits: Callable[[tuple], bool]) -> optuna.trial.Trial | None:
@@ -161,9 +168,12 @@ def work(
     runs: Path = Path("runs"),
     log: Any = print,
     time_limit: float | None = None,
+    in_pieces: bool = False,
 ) -> list[str]:
     """Run the grid's waiting trials until none is left, or, with a ``time_limit`` (minutes), until
-    none that is left is expected to finish within it; returns the runs this worker finished."""
+    none that is left is expected to finish within it (``in_pieces``: or can train a piece of at
+    least ``SHORTEST_PIECE`` minutes); a run still going at the limit pauses (:func:`pause`).
+    Returns the runs this worker finished."""
     deadline = None if time_limit is None else time.time() + 60 * time_limit
     finished = []
     while True:
@@ -176,6 +186,9 @@ def work(
             time.sleep(1.0)  # another worker's run may yet die and come back to the queue
             continue
         fits = (lambda job: True) if deadline is None else time_left_check(deadline, results)  # today's runs
+        if deadline is not None and in_pieces:
+            piece_fits = time.time() + 60 * (SHORTEST_PIECE + SAVE_MINUTES) <= deadline
+            fits = functools.partial(fits_or_pauses, fits, piece_fits)
         trial = take_run(study, storage, fits)
         if trial is None:
             log("no waiting run is expected to finish in the time left (python -m benchmarks.paper --plan)")
@@ -183,9 +196,14 @@ def work(
         trial.set_user_attr("worker", worker_name())
         job = tuple(trial.user_attrs["job"])
         log(f"{job_name(job)}: running")
+        stop_at = None if deadline is None else deadline - 60 * SAVE_MINUTES
         try:
             with heartbeat(study, storage, trial):
-                name = run_cell(job, results, runs)  # type: ignore[arg-type]
+                name = run_cell(job, results, runs, stop_at)  # type: ignore[arg-type]
+        except TrainingPaused as paused:
+            pause(study, trial, paused.steps)
+            log(f"{job_name(job)}: paused at {paused.steps} agent-steps (the time limit); queued again")
+            return finished  # this worker's time is up
         except Exception as error:  # a crashing run is recorded, not retried: it is a bug to look at
             trial.set_user_attr("fail_reason", f"{type(error).__name__}: {error}")
             study.tell(trial, state=TrialState.FAIL)
@@ -196,6 +214,18 @@ def work(
         study.tell(trial, result["success_rate"])
         finished.append(name)
         log(f"{name}: done")
+
+
+def fits_or_pauses(fits: Callable[[tuple], bool], piece_fits: bool, job: tuple) -> bool:
+    return fits(job) or (piece_fits and job[5] in PAUSABLE)
+
+
+def pause(study: optuna.Study, trial: optuna.Trial, steps: int) -> None:
+    """Record a run stopped at a checkpoint on time (the trial pruned, with the step count) and
+    queue it again, to go on from there."""
+    trial.set_user_attr("paused_at", steps)
+    study.tell(trial, state=TrialState.PRUNED)
+    study.enqueue_trial({}, user_attrs={"job": trial.user_attrs["job"], "name": trial.user_attrs["name"]})
 
 
 def collect(study: optuna.Study, results: Path = RESULTS) -> list[str]:
@@ -246,13 +276,15 @@ def status(study: optuna.Study) -> str:
     runs = [t for t in study.get_trials(deepcopy=False) if "job" in t.user_attrs]
     by_state = {state: [t for t in runs if t.state == state] for state in TrialState}
     waiting, running = by_state[TrialState.WAITING], by_state[TrialState.RUNNING]
+    paused = {label(t): t.user_attrs["paused_at"] for t in by_state[TrialState.PRUNED] if "paused_at" in t.user_attrs}
     lines = [
         f"{len(waiting)} waiting, {len(running)} running, {len(by_state[TrialState.COMPLETE])} done,"
-        f" {len(by_state[TrialState.FAIL])} failed"
+        f" {len(by_state[TrialState.FAIL])} failed" + (f", {len(paused)} paused once or more" if paused else "")
     ]
 
     lines += [f"running: {label(t)} ({t.user_attrs.get('worker', 'no worker named')})" for t in running]
     lines += [f"failed: {label(t)} ({t.user_attrs.get('fail_reason', '')})" for t in by_state[TrialState.FAIL]]
+    lines += [f"paused: {name} (last at {steps} agent-steps)" for name, steps in paused.items()]
     lines += [f"next: {', '.join(map(label, waiting[:10]))}" + (" ..." if len(waiting) > 10 else "")]
     return "\n".join(lines)
 
@@ -275,13 +307,22 @@ def main(argv: list[str] | None = None) -> None:
         "--time-limit",
         type=float,
         help="work: minutes this worker may run (a batch job's allocation); it starts only the runs"
-        " that finished runs say will end within it, and stops when none of those is left",
+        " that finished runs say will end within it, stops when none of those is left, and pauses a run"
+        " still going near the end (at a checkpoint, queued again)",
+    )
+    parser.add_argument(
+        "--in-pieces",
+        action="store_true",
+        help="work, with --time-limit: also start runs too long for it, each to pause at the limit and go on"
+        " in the next worker's time (where the run folders outlive this machine)",
     )
     parser.add_argument("--results", type=Path, default=RESULTS)
     parser.add_argument("--runs", type=Path, default=Path("runs"))
     args = parser.parse_intermixed_args(argv)  # the names may come after the options
     if args.time_limit is not None and args.time_limit <= 0:
         parser.error(f"--time-limit is in minutes and must be positive, got {args.time_limit}")
+    if args.in_pieces and args.time_limit is None:
+        parser.error("--in-pieces needs --time-limit: the minutes at which a piece pauses")
     if args.command != "submit" and args.storage.endswith(".log") and not Path(args.storage).is_file():
         parser.error(f"no grid in {args.storage}: `submit` one there first (or give the --storage it was submitted to)")
     storage = grid_storage(args.storage)
@@ -303,7 +344,7 @@ def main(argv: list[str] | None = None) -> None:
         except ValueError as error:
             parser.error(str(error))
     elif args.command == "work":
-        finished = work(study, storage, args.results, args.runs, time_limit=args.time_limit)
+        finished = work(study, storage, args.results, args.runs, time_limit=args.time_limit, in_pieces=args.in_pieces)
         print(f"this worker finished {len(finished)} runs")
     else:
         print(f"wrote {', '.join(collect(study, args.results)) or 'nothing'}")

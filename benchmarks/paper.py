@@ -243,11 +243,18 @@ def plan(todo: list[tuple], done: dict[str, dict], workers: int, laptop: dict[st
     return "\n".join(lines)
 
 
-def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, runs: Path = Path("runs")) -> str:
+def run_cell(
+    job: tuple[str, str, int, int, str, str],
+    results: Path = RESULTS,
+    runs: Path = Path("runs"),
+    stop_at: float | None = None,
+) -> str:
     """One grid cell, in its own process with one torch thread: train, evaluate, write its JSON.
 
     A cell killed mid-way (a session's end) goes on from its last checkpoint, replay buffer
-    included, when the grid is started again."""
+    included, when the grid is started again. With ``stop_at`` (a ``time.time()``) a cell of one
+    run (not a curriculum, not BenchMARL's) still training then stops at a checkpoint and raises
+    :class:`sb3_hgat.training.TrainingPaused`."""
     import torch
 
     from sb3_hgat.experiment import curriculum, deep_update, has_checkpoints, train_once
@@ -277,7 +284,7 @@ def run_cell(job: tuple[str, str, int, int, str, str], results: Path = RESULTS, 
             adopted_minutes = sum(a["minutes"] for a in adopted)
             cpus = list(dict.fromkeys(cpus + [cpu for a in adopted for cpu in a.get("cpus", [])]))
     else:
-        _, _, result = train_once(config, out, progress_bar=False, resume=has_checkpoints(out))
+        _, _, result = train_once(config, out, progress_bar=False, resume=has_checkpoints(out), stop_at=stop_at)
     minutes = kept_seconds(out) / 60 + adopted_minutes
     result.update(algo=algo, task=task, n_agents=n_agents, seed=seed, budget=budget, minutes=minutes, cpus=cpus)
     if kind == "tuned":

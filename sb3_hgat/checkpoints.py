@@ -1,5 +1,5 @@
-"""A run's checkpoints: saving them (with the replay buffer), going on from the last one, and
-choosing the best of the last few on validation games."""
+"""A run's checkpoints: saving them (with the replay buffer), stopping at one when a time limit
+comes, going on from the last one, and choosing the best of the last few on validation games."""
 
 from __future__ import annotations
 
@@ -7,12 +7,13 @@ import json
 import os
 import pickle
 import shutil
+import time
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 from typing import Any
 
-from stable_baselines3.common.callbacks import CheckpointCallback
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.type_aliases import TrainFrequencyUnit
@@ -34,8 +35,12 @@ class Checkpoints(CheckpointCallback):
     and a resumed run needs only the last one."""
 
     def _on_step(self) -> bool:
-        if self.n_calls % self.save_freq:
-            return True
+        if self.n_calls % self.save_freq == 0:
+            self.save()
+        return True
+
+    def save(self) -> None:
+        """A checkpoint at the step count now (the schedule's, or a run that stops early: :class:`StopAt`)."""
         model = self.model
         if self.save_replay_buffer and isinstance(model, OffPolicyAlgorithm) and model.replay_buffer is not None:
             latest = Path(self._checkpoint_path("replay_buffer_", extension="pkl"))
@@ -47,7 +52,25 @@ class Checkpoints(CheckpointCallback):
         if self.save_vecnormalize and normalizer is not None:  # as VecNormalize.save, which takes a path only
             write_whole(Path(self._checkpoint_path("vecnormalize_", extension="pkl")), partial(pickle.dump, normalizer))
         write_whole(Path(self._checkpoint_path(extension="zip")), model.save)
-        return True
+
+
+class StopAt(BaseCallback):
+    """Stop training at a wall-clock ``deadline`` (``time.time()``), after a checkpoint at that step:
+    a run given a machine for a while (a batch job's allocation, a session) stops where it can go
+    on from, instead of being killed and losing what came after its last scheduled checkpoint."""
+
+    clock = staticmethod(time.time)
+
+    def __init__(self, deadline: float, checkpoints: Checkpoints) -> None:
+        super().__init__()
+        self.deadline, self.checkpoints, self.stopped = deadline, checkpoints, False
+
+    def _on_step(self) -> bool:
+        if self.clock() < self.deadline:
+            return True
+        self.checkpoints.save()
+        self.stopped = True
+        return False
 
 
 def write_whole(path: Path, save: Callable[[Any], None]) -> None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +22,7 @@ from sb3_hgat.experiment import (
     TASK_DEFAULTS,
     ConfigError,
     TrainingInterrupted,
+    TrainingPaused,
     budget_warning,
     curriculum,
     curriculum_stages,
@@ -89,7 +91,12 @@ def cmd_train(args: argparse.Namespace) -> None:
         if warning:
             print(f"sb3-hgat train: note: {warning}", file=sys.stderr)
     progress_bar = not args.no_progress_bar
-    _, result, summary = train_once(config, out, progress_bar, verbose=args.verbose, resume=bool(args.resume))
+    if args.time_limit is not None and args.time_limit <= 0:
+        raise ConfigError(f"--time-limit is in minutes and must be positive, got {args.time_limit}")
+    stop_at = None if args.time_limit is None else time.time() + 60 * args.time_limit
+    _, result, summary = train_once(
+        config, out, progress_bar, verbose=args.verbose, resume=bool(args.resume), stop_at=stop_at
+    )
     print(
         f"{config['algo']} on {config['task']} with {config['n_agents']} agents, {summary['timesteps']} agent-steps "
         f"in {summary['train_seconds'] / 60:.1f} min:"
@@ -232,6 +239,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="go on with the killed run in DIR to its total budget, or with --timesteps to a new total "
         "(a finished run too, from its final model and replay buffer)",
     )
+    train.add_argument(
+        "--time-limit",
+        type=float,
+        metavar="MINUTES",
+        help="stop training after MINUTES at a checkpoint, exit code 75, and go on with --resume (a batch job's "
+        "allocation: keep a few minutes for the save; with --save-replay-buffer the run goes on unchanged)",
+    )
     train.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
     train.add_argument("--verbose", action="store_const", const=1, default=0, help="print SB3's training table too")
     train.set_defaults(func=cmd_train)
@@ -344,4 +358,10 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 130  # the shell's code for Ctrl-C
+    except TrainingPaused as pause:
+        print(
+            f"sb3-hgat {args.command}: {pause}; to go on from its checkpoint: sb3-hgat train --resume {pause.out}",
+            file=sys.stderr,
+        )
+        return 75  # EX_TEMPFAIL: try again (a batch script can requeue on it)
     return 0

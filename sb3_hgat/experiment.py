@@ -8,6 +8,7 @@ models), :mod:`sb3_hgat.checkpoints` (checkpoints, resuming, choosing one),
 from sb3_hgat.checkpoints import (
     START,
     Checkpoints,
+    StopAt,
     checkpoints,
     checkpoints_of,
     choose_checkpoint,
@@ -35,7 +36,7 @@ from sb3_hgat.settings import (
     task_config,
     task_defaults,
 )
-from sb3_hgat.training import TrainingInterrupted, make_run_folder, train_once
+from sb3_hgat.training import TrainingInterrupted, TrainingPaused, make_run_folder, train_once
 
 __all__ = [
     "ALGORITHM_DEFAULTS",
@@ -44,8 +45,10 @@ __all__ = [
     "DEFAULTS",
     "EVAL_SEED",
     "START",
+    "StopAt",
     "TASK_DEFAULTS",
     "TrainingInterrupted",
+    "TrainingPaused",
     "VALIDATION_SEED",
     "algorithm_class",
     "algorithm_kwargs",

@@ -11,7 +11,7 @@ from typing import Any
 import yaml
 from stable_baselines3.common.callbacks import CallbackList
 
-from sb3_hgat.checkpoints import Checkpoints, checkpoints_of, choose_checkpoint, has_checkpoints, resume_model
+from sb3_hgat.checkpoints import Checkpoints, StopAt, checkpoints_of, choose_checkpoint, has_checkpoints, resume_model
 from sb3_hgat.evaluation import TeamEvalCallback, evaluate
 from sb3_hgat.models import new_model
 from sb3_hgat.provenance import provenance
@@ -30,6 +30,15 @@ class TrainingInterrupted(KeyboardInterrupt):
         self.out, self.steps, self.checkpoint_steps = out, steps, checkpoint_steps
 
 
+class TrainingPaused(Exception):
+    """Training stopped at its time limit (``stop_at``) after a checkpoint at ``steps`` agent-steps,
+    where the run goes on from when resumed."""
+
+    def __init__(self, out: Path, steps: int) -> None:
+        super().__init__(f"paused at {steps} agent-steps (the time limit)")
+        self.out, self.steps = out, steps
+
+
 def make_run_folder(out: Path) -> None:
     """Create a run's folder, or say in one line why it cannot be."""
     try:
@@ -46,9 +55,12 @@ def train_once(
     threshold: float | None = None,
     verbose: int = 0,
     resume: bool = False,
+    stop_at: float | None = None,
 ):
     """Train (a new model, go on with ``model``, or ``resume`` the run under ``out`` from where it
     stopped up to ``config``'s total budget), evaluate, and write every artefact under ``out``.
+    With ``stop_at`` (a ``time.time()``), a run still training then saves a checkpoint and raises
+    :class:`TrainingPaused`; resumed, it goes on from there.
 
     The terminal gets the progress bar and one line per evaluation; SB3's table of training
     statistics goes to TensorBoard, and also to the terminal with ``verbose=1``."""
@@ -84,12 +96,14 @@ def train_once(
         save_replay_buffer=config["save_replay_buffer"],
     )
     (out / "hyperparams.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
+    callbacks = [checkpoints, evaluator]
+    stopper = None if stop_at is None else StopAt(stop_at, checkpoints)
     start = time.perf_counter()
     budget = config["timesteps"] - model.num_timesteps if resume else config["timesteps"]
     try:
         model.learn(
             budget,
-            callback=CallbackList([checkpoints, evaluator]),
+            callback=CallbackList(callbacks + ([stopper] if stopper else [])),
             progress_bar=progress_bar,
             reset_num_timesteps=not resume,
         )
@@ -97,6 +111,8 @@ def train_once(
         model.save(out / "model")  # the weights so far, for evaluate and render; no evaluation.json: unfinished
         last = max((steps for steps, _ in checkpoints_of(out)), default=0)
         raise TrainingInterrupted(out, int(model.num_timesteps), last) from None
+    if stopper is not None and stopper.stopped and model.num_timesteps < config["timesteps"]:
+        raise TrainingPaused(out, int(model.num_timesteps))
     seconds = time.perf_counter() - start
     model.save(out / "model")
     if config["save_replay_buffer"] and hasattr(model, "replay_buffer"):

@@ -1,6 +1,7 @@
 """The sb3-hgat command line end to end, on tiny budgets and networks."""
 
 import json
+import time
 
 import imageio.v2 as imageio
 import pytest
@@ -571,3 +572,36 @@ def test_render_without_the_render_extra_says_what_to_install(trained, monkeypat
     monkeypatch.setattr(builtins, "__import__", without_imageio)
     assert main(["render", str(trained / "model.zip")]) == 2
     assert "render needs the render extra: pip install 'sb3-hgat[render]'" in capsys.readouterr().err
+
+
+def test_a_run_given_a_time_limit_stops_at_a_checkpoint_and_resumes_to_an_unbroken_runs_count(
+    tmp_path, tiny_yaml, capsys, monkeypatch
+):
+    from sb3_hgat.checkpoints import StopAt
+
+    calls = []
+
+    def clock() -> float:  # the limit comes at step 140: 840 agent-steps (2 games x 3 agents)
+        calls.append(None)
+        return time.time() + (3600 if len(calls) >= 140 else 0)
+
+    monkeypatch.setattr(StopAt, "clock", staticmethod(clock))
+    out = tmp_path / "run"
+    argv = ["train", "--timesteps", "1200", "--eval-freq", "400", "--hyperparams", tiny_yaml, "--out", str(out)]
+    assert main([*argv, "--save-replay-buffer", "--time-limit", "30", "--no-progress-bar"]) == 75
+    assert (
+        f"paused at 840 agent-steps (the time limit); to go on from its checkpoint: sb3-hgat train --resume {out}"
+        in (capsys.readouterr().err)
+    )
+    assert not (out / "evaluation.json").exists()
+    assert [p.name for p in (out / "checkpoints").glob("*.pkl")] == ["model_replay_buffer_840_steps.pkl"]
+    monkeypatch.undo()
+    assert main(["train", "--resume", str(out), "--no-progress-bar"]) == 0
+    resumed = json.loads((out / "evaluation.json").read_text())
+    assert resumed["timesteps"] == 1200 and [h["timesteps"] for h in resumed["history"]] == [402, 804]
+    from stable_baselines3.common.save_util import load_from_pkl
+
+    buffer = load_from_pkl(out / "replay_buffer.pkl")
+    assert buffer.pos * buffer.n_envs == 1200  # every agent-step stored once, as in an unbroken run
+    assert main([*argv, "--time-limit", "0"]) == 2
+    assert "--time-limit is in minutes and must be positive, got 0.0" in capsys.readouterr().err

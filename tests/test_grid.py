@@ -121,7 +121,7 @@ def test_a_worker_with_a_time_limit_runs_only_what_fits_and_leaves_the_rest_queu
         argv = ["--storage", storage, "--budget", "smoke", "--methods", method, "--tasks", "navigation3"]
         main(["submit", *argv, "--seeds", "1", "--results", str(results)])
 
-    def run_cell(job, results, runs):  # a run that takes no time, writing its JSON as run_cell does
+    def run_cell(job, results, runs, stop_at=None):  # a run that takes no time, writing its JSON as run_cell does
         name = grid_module.job_name(job)
         (results / "paper_runs" / job[4] / f"{name}.json").write_text(json.dumps({"success_rate": 1.0}))
         return name
@@ -198,3 +198,36 @@ def test_a_worker_with_a_time_limit_leaves_a_method_that_has_not_run_at_the_budg
     (maddpg,) = grid(1, ["maddpg"], [0], "paper", ["navigation3"])
     assert fits(ppo)  # its sibling's 16 min
     assert not fits(maddpg)  # only a guess from its laptop run: how long its paper-budget updates take is unknown
+
+
+def test_a_run_longer_than_a_workers_time_goes_in_pieces_each_from_the_last_ones_checkpoint(
+    tmp_path, monkeypatch, capsys
+):
+    from benchmarks.grid import grid_storage, open_grid, work
+    from sb3_hgat.checkpoints import StopAt
+
+    storage, results, runs = str(tmp_path / "g.log"), tmp_path / "results", tmp_path / "runs"
+    argv = ["--storage", storage, "--budget", "smoke", "--methods", "hgatsac", "--tasks", "navigation3"]
+    main(["submit", *argv, "--seeds", "0", "--results", str(results)])
+    calls = []
+
+    def clock() -> float:  # the worker's time is up at step 50: 300 agent-steps (2 games x 3 agents)
+        calls.append(None)
+        return time.time() + (3600 if len(calls) >= 50 else 0)
+
+    monkeypatch.setattr(StopAt, "clock", staticmethod(clock))
+    study, said = open_grid(grid_storage(storage), "paper-grid"), []
+    assert work(study, grid_storage(storage), results, runs, said.append, time_limit=30) == []  # no estimate: not run
+    assert work(study, grid_storage(storage), results, runs, said.append, time_limit=30, in_pieces=True) == []
+    assert "hgatsac-navigation3-seed0: paused at 300 agent-steps (the time limit); queued again" in said
+    out = runs / "paper" / "smoke" / "hgatsac-navigation3-seed0"
+    assert [p.name for p in (out / "checkpoints").glob("*.pkl")] == ["model_replay_buffer_300_steps.pkl"]
+    capsys.readouterr()
+    main(["status", "--storage", storage])
+    out_now = capsys.readouterr().out
+    assert "1 waiting, 0 running, 0 done, 0 failed, 1 paused once or more" in out_now
+    assert "paused: smoke/hgatsac-navigation3-seed0 (last at 300 agent-steps)" in out_now
+    assert work(study, grid_storage(storage), results, runs, said.append) == ["hgatsac-navigation3-seed0"]
+    assert [t.state for t in study.get_trials()] == [TrialState.PRUNED, TrialState.COMPLETE]  # one run, two pieces
+    run = json.loads((results / "paper_runs" / "smoke" / "hgatsac-navigation3-seed0.json").read_text())
+    assert run["timesteps"] == 600 and len((out / "attempts.jsonl").read_text().splitlines()) == 2
