@@ -25,3 +25,17 @@ def killed_at_evaluation(monkeypatch, kill_at: int) -> None:
         return evaluate(self)
 
     monkeypatch.setattr(TeamEvalCallback, "_on_event", killed)
+
+
+def finished_navigation3_runs(results, runs: list[tuple[str, str, float]]) -> None:
+    """Write run JSONs of today's code on navigation 3, seed 0, on this CPU: (budget, method, minutes)
+    each, what the estimates read."""
+    import json
+
+    from sb3_hgat.provenance import cpu_model, provenance
+
+    run = {"seed": 0, "cpus": [cpu_model()], "settings": {}, "provenance": provenance()}
+    for budget, method, minutes in runs:
+        (results / "paper_runs" / budget).mkdir(parents=True, exist_ok=True)
+        path = results / "paper_runs" / budget / f"{method}-navigation3-seed0.json"
+        path.write_text(json.dumps(dict(run, minutes=minutes)))

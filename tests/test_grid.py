@@ -11,6 +11,7 @@ from pathlib import Path
 
 import optuna
 import pytest
+from conftest import finished_navigation3_runs
 from optuna.trial import TrialState
 
 from benchmarks.grid import main
@@ -185,14 +186,9 @@ def test_withdraw_leaves_a_run_that_a_worker_claims_meanwhile_running(tmp_path):
 def test_a_worker_with_a_time_limit_leaves_a_method_that_has_not_run_at_the_budget_to_a_worker_without(tmp_path):
     from benchmarks.grid import time_left_check
     from benchmarks.paper import grid
-    from sb3_hgat.provenance import cpu_model, provenance
 
     results = tmp_path / "results"
-    run = {"seed": 0, "cpus": [cpu_model()], "settings": {}, "provenance": provenance()}
-    for budget, method, minutes in [("laptop", "maddpg", 6.0), ("laptop", "ppo", 2.0), ("paper", "ppo", 16.0)]:
-        (results / "paper_runs" / budget).mkdir(parents=True, exist_ok=True)
-        path = results / "paper_runs" / budget / f"{method}-navigation3-seed0.json"
-        path.write_text(json.dumps(dict(run, minutes=minutes)))
+    finished_navigation3_runs(results, [("laptop", "maddpg", 6.0), ("laptop", "ppo", 2.0), ("paper", "ppo", 16.0)])
     fits = time_left_check(time.time() + 60 * 10_000, results)  # days to spare
     (ppo,) = grid(1, ["ppo"], [1], "paper", ["navigation3"])
     (maddpg,) = grid(1, ["maddpg"], [0], "paper", ["navigation3"])

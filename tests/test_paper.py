@@ -3,7 +3,7 @@
 import json
 
 import pytest
-from conftest import killed_at_evaluation
+from conftest import finished_navigation3_runs, killed_at_evaluation
 
 from benchmarks.attempts import cpu_model
 from benchmarks.paper import PAPER_TABLE1, main, short_name, table_methods
@@ -425,11 +425,7 @@ def test_a_plan_at_the_paper_budget_scales_the_laptop_runs_by_agent_steps_as_a_g
 
 def test_a_plan_at_the_paper_budget_guesses_from_a_laptop_run_by_what_another_method_took_at_both(tmp_path, capsys):
     results = tmp_path / "results"
-    run = {"seed": 0, "cpus": [cpu_model()], "settings": {}, "provenance": provenance()}
-    for budget, method, minutes in [("laptop", "maddpg", 6.0), ("laptop", "ppo", 2.0), ("paper", "ppo", 16.0)]:
-        (results / "paper_runs" / budget).mkdir(parents=True, exist_ok=True)
-        path = results / "paper_runs" / budget / f"{method}-navigation3-seed0.json"
-        path.write_text(json.dumps(dict(run, minutes=minutes)))
+    finished_navigation3_runs(results, [("laptop", "maddpg", 6.0), ("laptop", "ppo", 2.0), ("paper", "ppo", 16.0)])
     argv = ["--table", "1", "--budget", "paper", "--tasks", "navigation3", "--methods", "maddpg", "--seeds", "0"]
     main([*argv, "--plan", "--results", str(results), "--runs", str(tmp_path / "runs")])
     assert "maddpg-navigation3-seed0: ≈48 min" in capsys.readouterr().out  # 6 min x PPO's 16 / 2: a guess
