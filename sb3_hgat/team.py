@@ -108,8 +108,10 @@ class TeamAlgorithm(_Algorithm):
 
     def learn(self, total_timesteps: int, callback: Any = None, log_interval: int = 4, **kwargs: Any):
         """SB3's ``learn``; ``log_interval`` counts episodes of each game, not of each agent slot
-        (SB3 would count every slot's episode and log ``n_envs`` times per round)."""
+        (SB3 would count every slot's episode and log ``n_envs`` times per round), and TensorBoard
+        runs are named after the class (``HGATSAC_1``), as every SB3 algorithm names its own."""
         slot_interval = log_interval * self.n_envs if log_interval else log_interval
+        kwargs.setdefault("tb_log_name", type(self).__name__)
         return super().learn(total_timesteps, callback=callback, log_interval=slot_interval, **kwargs)
 
     @classmethod

@@ -165,6 +165,16 @@ def test_a_model_trained_on_cuda_saves_loads_on_the_cpu_and_predicts(tmp_path):
     np.testing.assert_allclose(loaded.predict(obs, deterministic=True)[0], expected, atol=1e-5)
 
 
+def test_tensorboard_runs_are_named_after_the_algorithm_as_in_sb3(tmp_path):
+    from sb3_hgat import MAAC
+
+    env = make_vec_env("navigation", 3, n_envs=2, seed=0)
+    tiny_model(env, tensorboard_log=str(tmp_path)).learn(60)
+    MAAC("MlpPolicy", env, learning_starts=200, tensorboard_log=str(tmp_path)).learn(60)
+    HGATSAC("MlpPolicy", env, learning_starts=200, tensorboard_log=str(tmp_path)).learn(60, tb_log_name="mine")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["HGATSAC_1", "MAAC_1", "mine_1"]
+
+
 def test_same_seed_gives_identical_parameters():
     def run():
         model = tiny_model(make_vec_env("pursuit", 2, n_envs=2), seed=3).learn(600)
