@@ -11,13 +11,15 @@ members (SB3 writes them as it saves), so a run folder copied without its files'
 from __future__ import annotations
 
 import json
+import math
 import time
 import zipfile
 from pathlib import Path
 
+from sb3_hgat.checkpoints import checkpoints_of
 from sb3_hgat.provenance import cpu_model
 
-__all__ = ["attempt_cpus", "cpu_model", "kept_seconds", "record_attempt", "written_wall_clock"]
+__all__ = ["attempt_cpus", "cpu_model", "kept_seconds", "pace", "record_attempt", "written_wall_clock"]
 
 
 def record_attempt(out: Path) -> None:
@@ -50,10 +52,30 @@ def saved_at(checkpoint: Path) -> float:
 
 
 def kept_seconds(out: Path) -> float:
-    starts = [json.loads(line)["start"] for line in (out / "attempts.jsonl").read_text().splitlines()]
-    saved = sorted(saved_at(p) for p in out.rglob("model_*_steps.zip"))
+    starts, saved = attempt_starts(out), checkpoint_times(out)
     finished = out / "evaluation.json"
     seconds = (finished.stat().st_mtime if finished.is_file() else time.time()) - starts[-1]
-    for start, next_start in zip(starts, starts[1:]):
-        seconds += max([t - start for t in saved if start < t < next_start], default=0.0)
-    return seconds
+    return seconds + to_last_checkpoints(starts[:-1], starts[1:], saved)
+
+
+def pace(out: Path) -> tuple[int, float] | None:
+    """A started run's agent-steps at its last checkpoint and the seconds its attempts took to get
+    there (each up to its own last checkpoint); None for a run with no checkpoint to go by."""
+    if not (out / "attempts.jsonl").is_file() or not (found := checkpoints_of(out)):
+        return None
+    starts = attempt_starts(out)
+    seconds = to_last_checkpoints(starts, starts[1:] + [math.inf], checkpoint_times(out))
+    return (found[-1][0], seconds) if found[-1][0] > 0 and seconds > 0 else None
+
+
+def attempt_starts(out: Path) -> list[float]:
+    return [json.loads(line)["start"] for line in (out / "attempts.jsonl").read_text().splitlines()]
+
+
+def checkpoint_times(out: Path) -> list[float]:
+    return sorted(saved_at(p) for p in out.rglob("model_*_steps.zip"))
+
+
+def to_last_checkpoints(starts: list[float], ends: list[float], saved: list[float]) -> float:
+    """The seconds from each attempt's start to its last checkpoint before it ended."""
+    return sum(max([t - start for t in saved if start < t < end], default=0.0) for start, end in zip(starts, ends))

@@ -147,15 +147,15 @@ def take_run(study: optuna.Study, storage: BaseStorage, fits: Callable[[tuple], 
     return None
 
 
-def time_left_check(deadline: float, results: Path) -> Callable[[tuple], bool]:
-    """Whether a run is expected to finish before ``deadline`` (its estimate from finished runs,
-    :func:`benchmarks.paper.estimate`, times ``SLACK``); a run with no estimate, or only the
-    agent-steps' guess, is not: a run that does not finish is lost with the machine."""
+def time_left_check(deadline: float, results: Path, runs: Path | None = None) -> Callable[[tuple], bool]:
+    """Whether a run is expected to finish before ``deadline`` (its estimate, from its own pace where
+    it has started under ``runs``, else from finished runs: :func:`benchmarks.paper.estimate`, times
+    ``SLACK``); a run with no estimate, or only a guess, is not: it may not finish in time."""
     cpu = cpu_model()
     minutes = functools.cache(lambda budget: cell_minutes(finished_runs(budget, results), cpu))  # read once
 
     def fits(job: tuple) -> bool:
-        m, mark = estimate(job, minutes(job[4]), minutes("laptop"))
+        m, mark = estimate(job, minutes(job[4]), minutes("laptop"), runs)
         return m is not None and mark != "≈" and time.time() + 60 * SLACK * m <= deadline
 
     return fits
@@ -185,7 +185,7 @@ def work(
                 return finished
             time.sleep(1.0)  # another worker's run may yet die and come back to the queue
             continue
-        fits = (lambda job: True) if deadline is None else time_left_check(deadline, results)  # today's runs
+        fits = (lambda job: True) if deadline is None else time_left_check(deadline, results, runs)  # today's
         if deadline is not None and in_pieces:
             piece_fits = time.time() + 60 * (SHORTEST_PIECE + SAVE_MINUTES) <= deadline
             fits = functools.partial(fits_or_pauses, fits, piece_fits)

@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from benchmarks.attempts import attempt_cpus, cpu_model, kept_seconds, record_attempt, written_wall_clock
+from benchmarks.attempts import attempt_cpus, cpu_model, kept_seconds, pace, record_attempt, written_wall_clock
 from benchmarks.stats import MIN_SUCCESSES_FOR_MEL, mean_std, mel_over_runs
 from sb3_hgat.provenance import has_provenance, provenance
 
@@ -201,15 +201,29 @@ FROM_LAPTOP = (
 )
 
 
+def minutes_to_go(job: tuple, runs: Path) -> tuple[float, int, int] | None:
+    """A started run's minutes to go at the pace it kept (:func:`benchmarks.attempts.pace`), with
+    its agent-steps done and in all; None for a run not started (or of a kind that keeps no pace
+    here: a curriculum, BenchMARL's)."""
+    out = runs / "paper" / job[4] / job_name(job)
+    if job[5] not in ("train", "tuned") or (kept := pace(out)) is None:
+        return None
+    (steps, seconds), total = kept, int(yaml.safe_load((out / "hyperparams.yaml").read_text())["timesteps"])
+    return seconds / steps * max(0, total - steps) / 60, steps, total
+
+
 def estimate(
-    job: tuple, minutes: dict[tuple[str, str], float], laptop: dict[tuple[str, str], float]
+    job: tuple, minutes: dict[tuple[str, str], float], laptop: dict[tuple[str, str], float], runs: Path | None = None
 ) -> tuple[float | None, str]:
-    """``job``'s expected minutes and how they were found, from ``minutes`` (its budget's finished
+    """``job``'s expected minutes and how they were found: a started run's (its folder under ``runs``)
+    at its own pace, "" (:func:`minutes_to_go`); else from ``minutes`` (its budget's finished
     runs) and ``laptop`` (the laptop budget's): "" its siblings' (:func:`expected_minutes`); "~"
     scaled from another method's on its cell; "≈" a guess for a method that has not run at the
     budget yet: its laptop run times the ratio of the budgets' minutes that other methods took on
     the cell, or, where none ran both, the agent-steps' ratio. A guess, because a budget's larger
     batch makes one method's update dearer than another's (``results.md``'s paper-budget minutes)."""
+    if runs is not None and (to_go := minutes_to_go(job, runs)) is not None:
+        return to_go[0], ""
     m, scaled = expected_minutes(job, minutes)
     if m is not None:
         return m, "~" if scaled else ""
@@ -224,15 +238,27 @@ def estimate(
     return m / cell_config(algo, task, n_agents, seed, "laptop")["timesteps"], "≈"
 
 
-def plan(todo: list[tuple], done: dict[str, dict], workers: int, laptop: dict[str, dict] | None = None) -> str:
+def plan(
+    todo: list[tuple],
+    done: dict[str, dict],
+    workers: int,
+    laptop: dict[str, dict] | None = None,
+    runs: Path | None = None,
+) -> str:
     """The runs still to go, each with its expected minutes, so that a session can pick what fits.
-    ``laptop``: the laptop budget's runs, for a cell of another budget with no sibling to go by."""
+    ``laptop``: the laptop budget's runs, for a cell of another budget with no sibling to go by;
+    ``runs``: where started runs (killed or paused) keep the pace they went at."""
     cpu = cpu_model()
     minutes, laptop_minutes = cell_minutes(done, cpu), cell_minutes(laptop or {}, cpu)
     lines, known = [], []
     for job in todo:
-        m, mark = estimate(job, minutes, laptop_minutes)
-        lines.append(f"{job_name(job)}: " + ("? min" if m is None else f"{mark}{m:.0f} min"))
+        m, mark = estimate(job, minutes, laptop_minutes, runs)
+        started = None if runs is None else minutes_to_go(job, runs)
+        lines.append(
+            f"{job_name(job)}: "
+            + ("? min" if m is None else f"{mark}{m:.0f} min")
+            + ("" if started is None else f" to go, at its own pace ({started[1]} of {started[2]} agent-steps done)")
+        )
         known += [] if m is None else [m]
     lines.append(
         f"{len(todo)} runs; the {len(known)} with an estimate about {sum(known):.0f} min of one core"
@@ -805,7 +831,7 @@ def main(argv: list[str] | None = None) -> None:
         )
         if args.plan:
             laptop = finished_runs("laptop", args.results) if args.budget != "laptop" else None
-            print(plan(todo, done, args.workers, laptop))
+            print(plan(todo, done, args.workers, laptop, args.runs))
             return
         with ProcessPoolExecutor(max(1, args.workers)) as pool:
             futures = [pool.submit(run_cell, job, args.results, args.runs) for job in todo]

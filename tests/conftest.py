@@ -39,3 +39,20 @@ def finished_navigation3_runs(results, runs: list[tuple[str, str, float]]) -> No
         (results / "paper_runs" / budget).mkdir(parents=True, exist_ok=True)
         path = results / "paper_runs" / budget / f"{method}-navigation3-seed0.json"
         path.write_text(json.dumps(dict(run, minutes=minutes)))
+
+
+def started_run(out, steps: int, total: int, minutes: float) -> None:
+    """A run folder as a run killed or paused after ``minutes`` leaves it: its attempt, its settings
+    (``total`` agent-steps) and a checkpoint at ``steps`` (the time its archive records)."""
+    import json
+    import time
+    import zipfile
+
+    import yaml
+
+    (out / "checkpoints").mkdir(parents=True)
+    start = time.time() - 3600
+    (out / "attempts.jsonl").write_text(json.dumps({"start": start, "cpu": "a CPU"}) + "\n")
+    (out / "hyperparams.yaml").write_text(yaml.safe_dump({"timesteps": total}))
+    with zipfile.ZipFile(out / "checkpoints" / f"model_{steps}_steps.zip", "w") as archive:
+        archive.writestr(zipfile.ZipInfo("data", time.localtime(start + 60 * minutes)[:6]), "{}")

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import optuna
 import pytest
-from conftest import finished_navigation3_runs
+from conftest import finished_navigation3_runs, started_run
 from optuna.trial import TrialState
 
 from benchmarks.grid import main
@@ -227,3 +227,15 @@ def test_a_run_longer_than_a_workers_time_goes_in_pieces_each_from_the_last_ones
     assert [t.state for t in study.get_trials()] == [TrialState.PRUNED, TrialState.COMPLETE]  # one run, two pieces
     run = json.loads((results / "paper_runs" / "smoke" / "hgatsac-navigation3-seed0.json").read_text())
     assert run["timesteps"] == 600 and len((out / "attempts.jsonl").read_text().splitlines()) == 2
+
+
+def test_a_worker_with_a_time_limit_goes_on_with_a_started_run_that_its_own_pace_says_fits(tmp_path):
+    from benchmarks.grid import time_left_check
+    from benchmarks.paper import grid
+
+    runs = tmp_path / "runs"
+    started_run(runs / "paper" / "paper" / "hgatsac-navigation3-seed0", 3_000_000, 3_750_000, 160.0)
+    (job,) = grid(1, ["hgatsac"], [0], "paper", ["navigation3"])
+    assert time_left_check(time.time() + 60 * 60, tmp_path / "results", runs)(job)  # 40 min to go, x 1.25
+    assert not time_left_check(time.time() + 60 * 45, tmp_path / "results", runs)(job)
+    assert not time_left_check(time.time() + 60 * 60, tmp_path / "results")(job)  # not started: no estimate

@@ -3,7 +3,7 @@
 import json
 
 import pytest
-from conftest import finished_navigation3_runs, killed_at_evaluation
+from conftest import finished_navigation3_runs, killed_at_evaluation, started_run
 
 from benchmarks.attempts import cpu_model
 from benchmarks.paper import PAPER_TABLE1, main, short_name, table_methods
@@ -429,3 +429,12 @@ def test_a_plan_at_the_paper_budget_guesses_from_a_laptop_run_by_what_another_me
     argv = ["--table", "1", "--budget", "paper", "--tasks", "navigation3", "--methods", "maddpg", "--seeds", "0"]
     main([*argv, "--plan", "--results", str(results), "--runs", str(tmp_path / "runs")])
     assert "maddpg-navigation3-seed0: ≈48 min" in capsys.readouterr().out  # 6 min x PPO's 16 / 2: a guess
+
+
+def test_a_started_run_is_planned_at_the_pace_it_kept(tmp_path, capsys):
+    started_run(tmp_path / "runs" / "paper" / "laptop" / "maddpg-navigation3-seed0", 100_000, 450_000, 10.0)
+    argv = ["--table", "1", "--tasks", "navigation3", "--methods", "maddpg", "--seeds", "0", "--plan"]
+    main([*argv, "--results", str(tmp_path / "results"), "--runs", str(tmp_path / "runs")])
+    assert "maddpg-navigation3-seed0: 35 min to go, at its own pace (100000 of 450000 agent-steps done)" in (
+        capsys.readouterr().out  # 10 min for 100k agent-steps, 350k to go; no finished run to go by
+    )
