@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import io
 import pathlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import torch
 from gymnasium import spaces
 from pettingzoo import AECEnv, ParallelEnv
 from stable_baselines3.common.save_util import load_from_zip_file
-from stable_baselines3.common.type_aliases import GymEnv
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor, is_vecenv_wrapped
 
 from sb3_hgat.buffers import MultiAgentReplayBuffer
@@ -83,6 +83,9 @@ else:
     _Algorithm = object
 
 
+SelfTeamAlgorithm = TypeVar("SelfTeamAlgorithm", bound="TeamAlgorithm")
+
+
 class TeamAlgorithm(_Algorithm):
     """Mixin for an SB3 off-policy algorithm that trains one policy shared by a team."""
 
@@ -106,19 +109,32 @@ class TeamAlgorithm(_Algorithm):
         self.replay_buffer_kwargs = {**self.replay_buffer_kwargs, "n_agents": self.n_agents}
         super()._setup_model()
 
-    def learn(self, total_timesteps: int, callback: Any = None, log_interval: int = 4, **kwargs: Any):
+    def learn(
+        self: SelfTeamAlgorithm,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str | None = None,
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfTeamAlgorithm:
         """SB3's ``learn``; ``log_interval`` counts episodes of each game, not of each agent slot
         (SB3 would count every slot's episode and log ``n_envs`` times per round), and TensorBoard
         runs are named after the class (``HGATSAC_1``), as every SB3 algorithm names its own."""
-        slot_interval = log_interval * self.n_envs if log_interval else log_interval
-        kwargs.setdefault("tb_log_name", type(self).__name__)
-        return super().learn(total_timesteps, callback=callback, log_interval=slot_interval, **kwargs)
+        return super().learn(
+            total_timesteps,
+            callback=callback,
+            log_interval=log_interval * self.n_envs if log_interval else log_interval,
+            tb_log_name=tb_log_name or type(self).__name__,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
 
     @classmethod
     def check_new_env(cls, data: dict[str, Any], env: VecEnv) -> None:
         """Refuse an env the saved model cannot run, with the reason (``data``: what was saved)."""
         saved, new = layout_of(data["observation_space"]), layout_of(env.observation_space)
-        if saved is None or not saved.is_compatible(new):
+        if saved is None or new is None or not saved.is_compatible(new):
             raise IncompatibleEnvError(
                 f"this model was trained on observations {data['observation_space']} but the env gives "
                 f"{env.observation_space}: a model transfers across team sizes (entity counts), not "
@@ -127,8 +143,9 @@ class TeamAlgorithm(_Algorithm):
         flat = data.get("policy_kwargs", {}).get("features_extractor_class") is FlatExtractor
         if flat and data["observation_space"].shape != env.observation_space.shape:
             trained = (data.get("task_config") or {}).get("n_agents", data.get("n_agents"))
+            n_agents = check_team_env(env)
             raise IncompatibleEnvError(
-                f"this {cls.__name__} model was trained on teams of {trained} and cannot run {env.n_agents} agents: "
+                f"this {cls.__name__} model was trained on teams of {trained} and cannot run {n_agents} agents: "
                 "its MLP reads the whole flat observation, whose size grows with the team. Train a new model for this "
                 "size, or one whose features_extractor_class reads entities (HGATExtractor), which transfers"
             )
@@ -152,6 +169,8 @@ class TeamAlgorithm(_Algorithm):
         if env is not None:
             env = as_team_vec_env(env)
             data, _, _ = load_from_zip_file(path, device=device, load_data=True)
+            if data is None:
+                raise ValueError(f"{path} holds no saved model data: give a model.zip that {cls.__name__}.save wrote")
             cls.check_new_env(data, env)
             custom_objects = {**(custom_objects or {}), "observation_space": env.observation_space}
         return super().load(path, env, device, custom_objects, print_system_info, force_reset, **kwargs)

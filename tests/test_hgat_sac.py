@@ -335,3 +335,12 @@ def test_envs_it_cannot_handle_get_a_clear_error():
         HGATSAC("MlpPolicy", make_vec_env("navigation", 2, n_envs=1), policy_kwargs={"critic": "global"})
     with pytest.raises(ValueError, match="n-step"):
         HGATSAC("MlpPolicy", make_vec_env("navigation", 2, n_envs=1), n_steps=3)
+
+
+def test_loading_a_zip_that_holds_no_model_with_an_env_is_one_clear_error(tmp_path):
+    import zipfile
+
+    with zipfile.ZipFile(tmp_path / "notes.zip", "w") as archive:
+        archive.writestr("notes.txt", "not a model")
+    with pytest.raises(ValueError, match="notes.zip holds no saved model data: give a model.zip that HGATSAC.save"):
+        HGATSAC.load(tmp_path / "notes.zip", env=make_vec_env("navigation", 3, n_envs=1))
