@@ -4,7 +4,7 @@
     python -m benchmarks.grid work --storage runs/grid.log          # as many workers as you like, anywhere
     python -m benchmarks.grid collect --storage runs/grid.log       # the results where --aggregate-only reads them
     python -m benchmarks.grid work --storage runs/grid.log --time-limit 170 --in-pieces  # a long run, a piece a job
-    python -m benchmarks.grid status --storage runs/grid.log        # waiting, running (whose), done, failed (why)
+    python -m benchmarks.grid status --storage runs/grid.log        # waiting, running (whose, how far), done, failed
     python -m benchmarks.grid submit --tuned --storage runs/grid.log  # the tuned cells of finished studies
     python -m benchmarks.grid withdraw --storage runs/grid.log paper/maac-navigation3-seed0  # out of the queue
 
@@ -60,6 +60,7 @@ from benchmarks.paper import (
     finished_runs,
     grid,
     job_name,
+    minutes_to_go,
     run_cell,
     runs_to_go,
 )
@@ -270,11 +271,13 @@ def label(trial: optuna.trial.FrozenTrial) -> str:
     return f"{trial.user_attrs['job'][4]}/{trial.user_attrs['name']}"
 
 
-def status(study: optuna.Study) -> str:
-    """What the grid holds: its runs waiting (in the order workers take them), running (and whose),
-    done and failed (with why), a line each; a run failed and queued again counts once as failed."""
-    runs = [t for t in study.get_trials(deepcopy=False) if "job" in t.user_attrs]
-    by_state = {state: [t for t in runs if t.state == state] for state in TrialState}
+def status(study: optuna.Study, runs: Path | None = None) -> str:
+    """What the grid holds: its runs waiting (in the order workers take them), running (whose, and,
+    where their folders are under ``runs``, how far at the last checkpoint and the minutes to go at
+    their pace), done and failed (with why), a line each; a run failed and queued again counts once
+    as failed."""
+    trials = [t for t in study.get_trials(deepcopy=False) if "job" in t.user_attrs]
+    by_state = {state: [t for t in trials if t.state == state] for state in TrialState}
     waiting, running = by_state[TrialState.WAITING], by_state[TrialState.RUNNING]
     paused = {label(t): t.user_attrs["paused_at"] for t in by_state[TrialState.PRUNED] if "paused_at" in t.user_attrs}
     lines = [
@@ -282,10 +285,13 @@ def status(study: optuna.Study) -> str:
         f" {len(by_state[TrialState.FAIL])} failed" + (f", {len(paused)} paused once or more" if paused else "")
     ]
 
-    lines += [f"running: {label(t)} ({t.user_attrs.get('worker', 'no worker named')})" for t in running]
+    for t in running:
+        to_go = None if runs is None else minutes_to_go(tuple(t.user_attrs["job"]), runs)
+        progress = "" if to_go is None else f"; {to_go[1]} of {to_go[2]} agent-steps, about {to_go[0]:.0f} min to go"
+        lines.append(f"running: {label(t)} ({t.user_attrs.get('worker', 'no worker named')}{progress})")
     lines += [f"failed: {label(t)} ({t.user_attrs.get('fail_reason', '')})" for t in by_state[TrialState.FAIL]]
     lines += [f"paused: {name} (last at {steps} agent-steps)" for name, steps in paused.items()]
-    lines += [f"next: {', '.join(map(label, waiting[:10]))}" + (" ..." if len(waiting) > 10 else "")]
+    lines += [f"next: {', '.join(map(label, waiting[:10])) or 'nothing waits'}" + (" ..." if len(waiting) > 10 else "")]
     return "\n".join(lines)
 
 
@@ -337,7 +343,7 @@ def main(argv: list[str] | None = None) -> None:
         new = submit(study, jobs, args.results)
         print(f"queued {len(new)} runs: {', '.join(map(job_name, new)) or 'none'}")
     elif args.command == "status":
-        print(status(study))
+        print(status(study, args.runs))
     elif args.command == "withdraw":
         try:
             print(f"withdrew {', '.join(withdraw(study, storage, args.names)) or 'nothing'}")

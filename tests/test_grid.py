@@ -239,3 +239,19 @@ def test_a_worker_with_a_time_limit_goes_on_with_a_started_run_that_its_own_pace
     assert time_left_check(time.time() + 60 * 60, tmp_path / "results", runs)(job)  # 40 min to go, x 1.25
     assert not time_left_check(time.time() + 60 * 45, tmp_path / "results", runs)(job)
     assert not time_left_check(time.time() + 60 * 60, tmp_path / "results")(job)  # not started: no estimate
+
+
+def test_status_says_how_far_a_running_run_is_and_its_minutes_to_go(tmp_path, capsys):
+    from benchmarks.grid import grid_storage, open_grid, take_run
+
+    storage, runs = str(tmp_path / "g.log"), tmp_path / "runs"
+    argv = ["--storage", storage, "--budget", "smoke", "--methods", "sac", "--tasks", "navigation3", "--seeds", "0"]
+    main(["submit", *argv, "--results", str(tmp_path / "results")])
+    grid_store = grid_storage(storage)
+    take_run(open_grid(grid_store, "paper-grid"), grid_store, lambda job: True).set_user_attr("worker", "w:1")
+    started_run(runs / "paper" / "smoke" / "sac-navigation3-seed0", 150, 600, 3.0)
+    capsys.readouterr()
+    main(["status", "--storage", storage, "--runs", str(runs)])
+    assert "running: smoke/sac-navigation3-seed0 (w:1; 150 of 600 agent-steps, about 9 min to go)" in (
+        capsys.readouterr().out
+    )
