@@ -53,6 +53,7 @@ from optuna.storages import BaseStorage
 from optuna.trial import TrialState
 
 from benchmarks.paper import (
+    PAUSABLE,
     RESULTS,
     add_methods_argument,
     cell_minutes,
@@ -130,7 +131,6 @@ def grid_storage(spec: str) -> BaseStorage:
 SLACK = 1.25  # minutes vary with the CPU and the host's load: a worker with a time limit keeps a quarter spare
 SAVE_MINUTES = 2.0  # a run paused at the time limit stops this long before it, to save its checkpoint and buffer
 SHORTEST_PIECE = 10.0  # minutes: a piece shorter than this spends more on starting and saving than it trains
-PAUSABLE = ("train", "tuned")  # the kinds of run that stop at a checkpoint on time (not a curriculum, not BenchMARL's)
 
 
 def take_run(study: optuna.Study, storage: BaseStorage, fits: Callable[[tuple], bool]) -> optuna.trial.Trial | None:

@@ -201,12 +201,15 @@ FROM_LAPTOP = (
 )
 
 
+PAUSABLE = ("train", "tuned")  # the kinds of cell that train one run, which can stop on time and keep a pace
+
+
 def minutes_to_go(job: tuple, runs: Path) -> tuple[float, int, int] | None:
     """A started run's minutes to go at the pace it kept (:func:`benchmarks.attempts.pace`), with
     its agent-steps done and in all; None for a run not started (or of a kind that keeps no pace
     here: a curriculum, BenchMARL's)."""
     out = runs / "paper" / job[4] / job_name(job)
-    if job[5] not in ("train", "tuned") or (kept := pace(out)) is None:
+    if job[5] not in PAUSABLE or (kept := pace(out)) is None:
         return None
     (steps, seconds), total = kept, int(yaml.safe_load((out / "hyperparams.yaml").read_text())["timesteps"])
     return seconds / steps * max(0, total - steps) / 60, steps, total
@@ -252,8 +255,8 @@ def plan(
     minutes, laptop_minutes = cell_minutes(done, cpu), cell_minutes(laptop or {}, cpu)
     lines, known = [], []
     for job in todo:
-        m, mark = estimate(job, minutes, laptop_minutes, runs)
         started = None if runs is None else minutes_to_go(job, runs)
+        m, mark = estimate(job, minutes, laptop_minutes) if started is None else (started[0], "")
         lines.append(
             f"{job_name(job)}: "
             + ("? min" if m is None else f"{mark}{m:.0f} min")

@@ -96,14 +96,13 @@ def train_once(
         save_replay_buffer=config["save_replay_buffer"],
     )
     (out / "hyperparams.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
-    callbacks = [checkpoints, evaluator]
     stopper = None if stop_at is None else StopAt(stop_at, checkpoints)
     start = time.perf_counter()
     budget = config["timesteps"] - model.num_timesteps if resume else config["timesteps"]
     try:
         model.learn(
             budget,
-            callback=CallbackList(callbacks + ([stopper] if stopper else [])),
+            callback=CallbackList([checkpoints, evaluator] + ([stopper] if stopper else [])),
             progress_bar=progress_bar,
             reset_num_timesteps=not resume,
         )
