@@ -4,6 +4,7 @@
     python -m benchmarks.grid work --storage runs/grid.log          # as many workers as you like, anywhere
     python -m benchmarks.grid collect --storage runs/grid.log       # the results where --aggregate-only reads them
     python -m benchmarks.grid work --storage runs/grid.log --time-limit 170 --in-pieces  # a long run, a piece a job
+    python -m benchmarks.grid work --storage runs/grid.log --exit-when-idle  # leave when nothing waits
     python -m benchmarks.grid status --storage runs/grid.log        # waiting, running (whose, how far), done, failed
     python -m benchmarks.grid submit --tuned --storage runs/grid.log  # the tuned cells of finished studies
     python -m benchmarks.grid withdraw --storage runs/grid.log paper/maac-navigation3-seed0  # out of the queue
@@ -170,11 +171,14 @@ def work(
     log: Any = print,
     time_limit: float | None = None,
     in_pieces: bool = False,
+    exit_when_idle: bool = False,
 ) -> list[str]:
     """Run the grid's waiting trials until none is left, or, with a ``time_limit`` (minutes), until
     none that is left is expected to finish within it (``in_pieces``: or can train a piece of at
     least ``SHORTEST_PIECE`` minutes); a run still going at the limit pauses (:func:`pause`).
-    Returns the runs this worker finished."""
+    With nothing waiting the worker stays while other workers' runs go, to take one whose worker
+    dies, unless ``exit_when_idle`` (a script waiting for this worker then waits for its own runs
+    only; a dead worker's run waits for the next worker). Returns the runs this worker finished."""
     deadline = None if time_limit is None else time.time() + 60 * time_limit
     finished = []
     while True:
@@ -182,7 +186,7 @@ def work(
             log(f"{name}: its worker died; queued again")
         if not study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
             running = study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
-            if not running:
+            if not running or exit_when_idle:
                 return finished
             time.sleep(1.0)  # another worker's run may yet die and come back to the queue
             continue
@@ -322,6 +326,12 @@ def main(argv: list[str] | None = None) -> None:
         help="work, with --time-limit: also start runs too long for it, each to pause at the limit and go on"
         " in the next worker's time (where the run folders outlive this machine)",
     )
+    parser.add_argument(
+        "--exit-when-idle",
+        action="store_true",
+        help="work: exit when nothing waits, not stay while other workers' runs go (to take over one whose"
+        " worker dies)",
+    )
     parser.add_argument("--results", type=Path, default=RESULTS)
     parser.add_argument("--runs", type=Path, default=Path("runs"))
     args = parser.parse_intermixed_args(argv)  # the names may come after the options
@@ -350,7 +360,15 @@ def main(argv: list[str] | None = None) -> None:
         except ValueError as error:
             parser.error(str(error))
     elif args.command == "work":
-        finished = work(study, storage, args.results, args.runs, time_limit=args.time_limit, in_pieces=args.in_pieces)
+        finished = work(
+            study,
+            storage,
+            args.results,
+            args.runs,
+            time_limit=args.time_limit,
+            in_pieces=args.in_pieces,
+            exit_when_idle=args.exit_when_idle,
+        )
         print(f"this worker finished {len(finished)} runs")
     else:
         print(f"wrote {', '.join(collect(study, args.results)) or 'nothing'}")

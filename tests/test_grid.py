@@ -255,3 +255,31 @@ def test_status_says_how_far_a_running_run_is_and_its_minutes_to_go(tmp_path, ca
     assert "running: smoke/sac-navigation3-seed0 (w:1; 150 of 600 agent-steps, about 9 min to go)" in (
         capsys.readouterr().out
     )
+
+
+def test_a_worker_told_to_exit_when_idle_leaves_another_workers_running_run_and_one_not_told_stays(
+    tmp_path, monkeypatch
+):
+    from benchmarks import grid as grid_module
+    from benchmarks.grid import grid_storage, open_grid, take_run, work
+    from sb3_hgat.tune.storage import worker_name
+
+    storage = grid_storage(str(tmp_path / "g.log"))
+    study = open_grid(storage, "paper-grid")
+    argv = ["--storage", str(tmp_path / "g.log"), "--budget", "smoke", "--methods", "sac", "--tasks", "navigation3"]
+    main(["submit", *argv, "--seeds", "0", "--results", str(tmp_path / "results")])
+    other = take_run(study, storage, lambda job: True)  # another worker's run, going on (this live process)
+    other.set_user_attr("worker", worker_name())
+
+    class Polled(Exception):
+        pass
+
+    def sleep(seconds):
+        raise Polled
+
+    monkeypatch.setattr(grid_module.time, "sleep", sleep)
+    assert work(study, storage, tmp_path / "results", tmp_path / "runs", exit_when_idle=True) == []
+    with pytest.raises(Polled):  # without the flag it waits, in case the other worker dies
+        work(study, storage, tmp_path / "results", tmp_path / "runs")
+    (trial,) = study.get_trials()
+    assert trial.state == TrialState.RUNNING  # the other worker's run left as it was
