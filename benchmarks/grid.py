@@ -278,8 +278,8 @@ def label(trial: optuna.trial.FrozenTrial) -> str:
 def status(study: optuna.Study, runs: Path | None = None) -> str:
     """What the grid holds: its runs waiting (in the order workers take them), running (whose, and,
     where their folders are under ``runs``, how far at the last checkpoint and the minutes to go at
-    their pace), done and failed (with why), a line each; a run failed and queued again counts once
-    as failed."""
+    their pace; whether their worker died, on this host), done and failed (with why), a line each; a
+    run failed and queued again counts once as failed."""
     trials = [t for t in study.get_trials(deepcopy=False) if "job" in t.user_attrs]
     by_state = {state: [t for t in trials if t.state == state] for state in TrialState}
     waiting, running = by_state[TrialState.WAITING], by_state[TrialState.RUNNING]
@@ -292,7 +292,9 @@ def status(study: optuna.Study, runs: Path | None = None) -> str:
     for t in running:
         to_go = None if runs is None else minutes_to_go(tuple(t.user_attrs["job"]), runs)
         progress = "" if to_go is None else f"; {to_go[1]} of {to_go[2]} agent-steps, about {to_go[0]:.0f} min to go"
-        lines.append(f"running: {label(t)} ({t.user_attrs.get('worker', 'no worker named')}{progress})")
+        worker = t.user_attrs.get("worker", "no worker named")
+        died = "; its worker died: the next worker queues it again" if is_dead(worker) else ""
+        lines.append(f"running: {label(t)} ({worker}{progress}{died})")
     lines += [f"failed: {label(t)} ({t.user_attrs.get('fail_reason', '')})" for t in by_state[TrialState.FAIL]]
     lines += [f"paused: {name} (last at {steps} agent-steps)" for name, steps in paused.items()]
     lines += [f"next: {', '.join(map(label, waiting[:10])) or 'nothing waits'}" + (" ..." if len(waiting) > 10 else "")]

@@ -257,6 +257,26 @@ def test_status_says_how_far_a_running_run_is_and_its_minutes_to_go(tmp_path, ca
     )
 
 
+def test_status_says_a_running_runs_worker_died_and_leaves_the_run_as_it_is(tmp_path, capsys):
+    from benchmarks.grid import grid_storage, open_grid, take_run
+    from sb3_hgat.tune.storage import worker_name
+
+    storage = str(tmp_path / "g.log")
+    argv = ["--storage", storage, "--budget", "smoke", "--methods", "sac", "--tasks", "navigation3", "--seeds", "0"]
+    main(["submit", *argv, "--results", str(tmp_path / "results")])
+    grid_store = grid_storage(storage)
+    study = open_grid(grid_store, "paper-grid")
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    host = worker_name().split(":")[0]
+    take_run(study, grid_store, lambda job: True).set_user_attr("worker", f"{host}:{dead.pid}")
+    capsys.readouterr()
+    main(["status", *argv[:2]])
+    out = capsys.readouterr().out
+    assert f"running: smoke/sac-navigation3-seed0 ({host}:{dead.pid}; its worker died: the next worker queues" in out
+    assert [t.state for t in study.get_trials()] == [TrialState.RUNNING]  # status only looks
+
+
 def test_a_worker_told_to_exit_when_idle_leaves_another_workers_running_run_and_one_not_told_stays(
     tmp_path, monkeypatch
 ):
