@@ -2,7 +2,7 @@
 each method's best settings re-run on the table's seeds as the table's "tuned" rows.
 
     python -m benchmarks.tuning --methods maac dgn g2anet maddpg sac hgatsac [--workers 2]
-    python -m benchmarks.tuning --plan            # the studies' trials and the tuned runs to go
+    python -m benchmarks.tuning --plan            # the trials and tuned runs to go, and their minutes
     python -m benchmarks.tuning --report-only     # the studies' reports from their trials so far
 
 Every study searches its method's space (``sb3_hgat.tune.search_space.SPACES``) over the cell's
@@ -44,6 +44,7 @@ from benchmarks.paper import (
     cell_config,
     finished_runs,
     job_name,
+    plan,
     run_cell,
     runs_to_go,
     tuning_folder,
@@ -122,6 +123,16 @@ class Studies:
             return self.size["trials"]
         finished = self.open(algo, task, n_agents).get_trials(deepcopy=False, states=FINISHED)
         return max(0, self.size["trials"] - len(finished))
+
+    def minutes_a_trial(self, algo: str, task: str, n_agents: int) -> float | None:
+        """The mean minutes of the study's finished trials, pruned ones included (so the pruner's
+        savings count as they fell); None before any finished. Another method's are no guide: one
+        method's trial took 10 times another's on the same cell."""
+        if not self.exists(algo, task, n_agents):
+            return None
+        finished = self.open(algo, task, n_agents).get_trials(deepcopy=False, states=FINISHED)
+        minutes = [t.duration.total_seconds() / 60 for t in finished if t.duration is not None]
+        return sum(minutes) / len(minutes) if minutes else None
 
     def report(self, algo: str, task: str, n_agents: int) -> Path | None:
         """Write the study's report and, once it has its size, ``tuned.yaml``: the best trial's values
@@ -203,7 +214,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="the tuned cells' seeds")
     parser.add_argument("--workers", type=int, default=2, help="studies (then runs) at a time, one torch thread each")
     parser.add_argument("--storage", help="the studies' storage (default: the budget's journal file under --results)")
-    parser.add_argument("--plan", action="store_true", help="only list the trials and tuned runs to go")
+    parser.add_argument(
+        "--plan", action="store_true", help="only list the trials and tuned runs to go, with their expected minutes"
+    )
     parser.add_argument("--report-only", action="store_true", help="only write the studies' reports")
     parser.add_argument("--results", type=Path, default=RESULTS)
     parser.add_argument("--runs", type=Path, default=Path("runs"))
@@ -218,9 +231,19 @@ def main(argv: list[str] | None = None) -> None:
     to_go = {cell: studies.trials_to_go(*cell) for cell in cells}
     print("trials to go: " + ", ".join(f"{algo} on {task}{n} {k}" for (algo, task, n), k in to_go.items()))
     if args.plan:
+        for (algo, task, n), k in to_go.items():
+            if k:
+                each = studies.minutes_a_trial(algo, task, n)
+                guess = "no estimate before a trial finishes" if each is None else f"about {k * each:.0f} min"
+                print(
+                    f"  {algo} on {task}{n}: {k} trials, {guess}" + ("" if each is None else f" ({each:.1f} a trial)")
+                )
         jobs = tuned_jobs(args.methods, args.seeds, args.budget, args.results)
-        todo = runs_to_go(jobs, finished_runs(args.budget, args.results))
+        done = finished_runs(args.budget, args.results)
+        todo = runs_to_go(jobs, done)
         print(f"tuned runs to go (of finished studies): {', '.join(map(job_name, todo)) or 'none'}")
+        if todo:
+            print(plan(todo, done, args.workers, runs=args.runs))
         return
     with ProcessPoolExecutor(max(1, args.workers)) as pool:
         futures = [pool.submit(tune, *cell, args.budget, args.results, args.storage) for cell, k in to_go.items() if k]

@@ -65,3 +65,38 @@ def test_a_tuned_cell_without_its_study_says_which_study_to_run(tmp_path):
 
     with pytest.raises(FileNotFoundError, match="python -m benchmarks.tuning"):
         tuned_settings("dgn", "navigation", 3, "laptop", tmp_path)
+
+
+def test_the_plan_gives_a_studys_minutes_from_its_own_finished_trials_and_none_before_one(
+    tmp_path, capsys, monkeypatch
+):
+    import datetime
+
+    import optuna
+
+    monkeypatch.setitem(tuning.STUDY_SIZES, "smoke", dict(tuning.STUDY_SIZES["smoke"], trials=5))
+    study = tuning.Studies("smoke", tmp_path).open("sac", "navigation", 3)
+    start = datetime.datetime(2026, 12, 24, 12, 0)
+    for state, minutes, value in [
+        (optuna.trial.TrialState.COMPLETE, 6, 0.5),
+        (optuna.trial.TrialState.PRUNED, 2, None),
+    ]:
+        study.add_trial(
+            optuna.trial.FrozenTrial(
+                number=0,
+                state=state,
+                value=value,
+                datetime_start=start,
+                datetime_complete=start + datetime.timedelta(minutes=minutes),
+                params={},
+                distributions={},
+                user_attrs={},
+                system_attrs={},
+                intermediate_values={},
+                trial_id=0,
+            )
+        )
+    tuning.main(["--budget", "smoke", "--methods", "sac", "maddpg", "--plan", "--results", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert "sac on navigation3: 3 trials, about 12 min (4.0 a trial)" in out  # the pruned one's 2 min count too
+    assert "maddpg on navigation3: 5 trials, no estimate before a trial finishes" in out
