@@ -91,7 +91,7 @@ class DGNExtractor(BaseFeaturesExtractor):
 class FlatExtractor(BaseFeaturesExtractor):
     """A plain MLP on the flat observation, the same size as the HGAT embedding (baseline)."""
 
-    def __init__(self, observation_space: gym.Space, embed_dim: int = 128) -> None:
+    def __init__(self, observation_space: gym.spaces.Box, embed_dim: int = 128) -> None:
         super().__init__(observation_space, embed_dim)
         self.net = mlp([int(observation_space.shape[0]), embed_dim, embed_dim])
 

@@ -36,7 +36,7 @@ def new_model(config: dict[str, Any], env: Any, tensorboard_log: str | None = No
     if not issubclass(cls, TeamAlgorithm):
         env = VecMonitor(env)  # SB3's SAC and PPO: one policy for every slot, episodes logged per slot
     kwargs = algorithm_kwargs(config)
-    known = inspect.signature(cls.__init__).parameters
+    known = inspect.signature(cls).parameters
     takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in known.values())
     unknown = [] if takes_any else sorted(set(kwargs) - set(known))
     if unknown:
@@ -46,7 +46,7 @@ def new_model(config: dict[str, Any], env: Any, tensorboard_log: str | None = No
             f"{cls.__name__}; known: {', '.join(settings)}"
         )
     model = cls("MlpPolicy", env, seed=config["seed"], tensorboard_log=tensorboard_log, verbose=verbose, **kwargs)
-    model.task_config = task_config(config, env.n_agents)
+    model.task_config = task_config(config, env.n_agents)  # type: ignore[attr-defined]  # SB3's SAC and PPO too
     return model
 
 
@@ -57,7 +57,7 @@ def load_model(path: str, env: Any = None, **settings: Any):
     if not file.is_file() and not file.with_suffix(".zip").is_file():
         raise ConfigError(f"model file {path} does not exist")
     data, _, _ = load_from_zip_file(file, device="cpu", load_data=True)
-    algo = (data.get("task_config") or {}).get("algo", "hgatsac")
+    algo = ((data or {}).get("task_config") or {}).get("algo", "hgatsac")  # no data: load says so
     try:
         return algorithm_class(algo).load(file, env=env, device="cpu", **settings)
     except IncompatibleEnvError as error:

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.utils import LinearSchedule
 
 from sb3_hgat import recipes
@@ -36,10 +37,18 @@ EVAL_SEED = 10_000  # evaluation games are seeded apart from training games
 VALIDATION_SEED = 20_000  # games for choosing among checkpoints, apart from both
 
 
-def algorithm_class(algo: str) -> type:
+def algorithm_class(algo: str) -> type[BaseAlgorithm]:
     """The class ``algo`` names: sb3-hgat's team algorithms, or SB3's SAC and PPO with one policy
     shared by every agent slot of the team VecEnv."""
-    classes = {"hgatsac": HGATSAC, "maddpg": MADDPG, "maac": MAAC, "dgn": DGN, "g2anet": G2ANet, "sac": SAC, "ppo": PPO}
+    classes: dict[str, type[BaseAlgorithm]] = {
+        "hgatsac": HGATSAC,
+        "maddpg": MADDPG,
+        "maac": MAAC,
+        "dgn": DGN,
+        "g2anet": G2ANet,
+        "sac": SAC,
+        "ppo": PPO,
+    }
     if algo not in classes:
         raise ConfigError(f"algo {algo!r} is unknown; known: {', '.join(classes)}")
     return classes[algo]

@@ -605,3 +605,19 @@ def test_a_run_given_a_time_limit_stops_at_a_checkpoint_and_resumes_to_an_unbrok
     assert buffer.pos * buffer.n_envs == 1200  # every agent-step stored once, as in an unbroken run
     assert main([*argv, "--time-limit", "0"]) == 2
     assert "--time-limit is in minutes and must be positive, got 0.0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("algo", "name"), [("hgatsac", "HGATSAC"), ("ppo", "PPO")])
+def test_an_algorithm_setting_its_class_does_not_take_is_refused_with_the_ones_it_does(algo, name):
+    from sb3_hgat.experiment import deep_update
+    from sb3_hgat.models import new_model
+    from sb3_hgat.settings import make_envs
+
+    config = deep_update(DEFAULTS, {"algo": algo, "n_envs": 1, "algorithm": {"lr": 1e-3}})
+    if algo == "ppo":
+        config["algorithm"] = {"lr": 1e-3, "policy_kwargs": {"net_arch": [16]}}
+    env = make_envs(config)
+    with pytest.raises(
+        ConfigError, match=rf"bad algorithm setting for {algo}: lr is not an argument of {name}; known: .*learning_rate"
+    ):
+        new_model(config, env, verbose=0)
