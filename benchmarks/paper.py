@@ -36,6 +36,7 @@ import json
 import re
 import shutil
 from collections import Counter
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -247,16 +248,20 @@ def plan(
     workers: int,
     laptop: dict[str, dict] | None = None,
     runs: Path | None = None,
+    guess: tuple[Callable[[tuple], float | None], str] | None = None,
 ) -> str:
     """The runs still to go, each with its expected minutes, so that a session can pick what fits.
     ``laptop``: the laptop budget's runs, for a cell of another budget with no sibling to go by;
-    ``runs``: where started runs (killed or paused) keep the pace they went at."""
+    ``runs``: where started runs (killed or paused) keep the pace they went at; ``guess``: minutes
+    for a run that nothing else estimates (marked ≈), and how they were guessed."""
     cpu = cpu_model()
     minutes, laptop_minutes = cell_minutes(done, cpu), cell_minutes(laptop or {}, cpu)
-    lines, known = [], []
+    lines, known, guessed = [], [], False
     for job in todo:
         started = None if runs is None else minutes_to_go(job, runs)
         m, mark = estimate(job, minutes, laptop_minutes) if started is None else (started[0], "")
+        if m is None and guess is not None and (m := guess[0](job)) is not None:
+            mark, guessed = "≈", True
         lines.append(
             f"{job_name(job)}: "
             + ("? min" if m is None else f"{mark}{m:.0f} min")
@@ -268,6 +273,7 @@ def plan(
         f" ({sum(known) / max(1, workers):.0f} min on {max(1, workers)} workers), from finished siblings'"
         f" minutes (on {cpu} where they ran on it), ~ where scaled from another method's on the same cell"
         + (f", ≈ {FROM_LAPTOP}" if laptop_minutes else "")
+        + (f", ≈ {guess[1]}" if guess is not None and guessed else "")
     )
     return "\n".join(lines)
 

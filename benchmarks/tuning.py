@@ -134,6 +134,19 @@ class Studies:
         minutes = [t.duration.total_seconds() / 60 for t in finished if t.duration is not None]
         return sum(minutes) / len(minutes) if minutes else None
 
+    def tuned_run_minutes(self, job: tuple) -> float | None:
+        """A guess at a tuned run's minutes before any has finished: its study's best trial's,
+        scaled by the agent-steps (the tuned settings' batch and updates a step can make a run
+        several times dearer than the untuned one); None without a finished best trial."""
+        algo, task, n_agents, seed, budget, _ = job
+        if not self.exists(algo, task, n_agents):
+            return None
+        study = self.open(algo, task, n_agents)
+        if not study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)) or study.best_trial.duration is None:
+            return None
+        steps = cell_config(algo, task, n_agents, seed, budget)["timesteps"] / self.size["timesteps"]
+        return study.best_trial.duration.total_seconds() / 60 * steps
+
     def report(self, algo: str, task: str, n_agents: int) -> Path | None:
         """Write the study's report and, once it has its size, ``tuned.yaml``: the best trial's values
         of the method's search space (what the tuned cells lay over the cell's settings)."""
@@ -243,7 +256,8 @@ def main(argv: list[str] | None = None) -> None:
         todo = runs_to_go(jobs, done)
         print(f"tuned runs to go (of finished studies): {', '.join(map(job_name, todo)) or 'none'}")
         if todo:
-            print(plan(todo, done, args.workers, runs=args.runs))
+            guess = (studies.tuned_run_minutes, "from the study's best trial, scaled by the agent-steps")
+            print(plan(todo, done, args.workers, runs=args.runs, guess=guess))
         return
     with ProcessPoolExecutor(max(1, args.workers)) as pool:
         futures = [pool.submit(tune, *cell, args.budget, args.results, args.storage) for cell, k in to_go.items() if k]

@@ -67,20 +67,14 @@ def test_a_tuned_cell_without_its_study_says_which_study_to_run(tmp_path):
         tuned_settings("dgn", "navigation", 3, "laptop", tmp_path)
 
 
-def test_the_plan_gives_a_studys_minutes_from_its_own_finished_trials_and_none_before_one(
-    tmp_path, capsys, monkeypatch
-):
+def add_timed_trials(study, trials):
+    """Finished trials of known minutes (state, minutes, value), as a study resumed from a journal has."""
     import datetime
 
     import optuna
 
-    monkeypatch.setitem(tuning.STUDY_SIZES, "smoke", dict(tuning.STUDY_SIZES["smoke"], trials=5))
-    study = tuning.Studies("smoke", tmp_path).open("sac", "navigation", 3)
     start = datetime.datetime(2026, 12, 24, 12, 0)
-    for state, minutes, value in [
-        (optuna.trial.TrialState.COMPLETE, 6, 0.5),
-        (optuna.trial.TrialState.PRUNED, 2, None),
-    ]:
+    for state, minutes, value in trials:
         study.add_trial(
             optuna.trial.FrozenTrial(
                 number=0,
@@ -96,7 +90,36 @@ def test_the_plan_gives_a_studys_minutes_from_its_own_finished_trials_and_none_b
                 trial_id=0,
             )
         )
+
+
+def test_the_plan_gives_a_studys_minutes_from_its_own_finished_trials_and_none_before_one(
+    tmp_path, capsys, monkeypatch
+):
+    from optuna.trial import TrialState
+
+    monkeypatch.setitem(tuning.STUDY_SIZES, "smoke", dict(tuning.STUDY_SIZES["smoke"], trials=5))
+    study = tuning.Studies("smoke", tmp_path).open("sac", "navigation", 3)
+    add_timed_trials(study, [(TrialState.COMPLETE, 6, 0.5), (TrialState.PRUNED, 2, None)])
     tuning.main(["--budget", "smoke", "--methods", "sac", "maddpg", "--plan", "--results", str(tmp_path)])
     out = capsys.readouterr().out
     assert "sac on navigation3: 3 trials, about 12 min (4.0 a trial)" in out  # the pruned one's 2 min count too
     assert "maddpg on navigation3: 5 trials, no estimate before a trial finishes" in out
+
+
+def test_the_plan_guesses_a_tuned_runs_minutes_from_its_studys_best_trial_before_one_finishes(
+    tmp_path, capsys, monkeypatch
+):
+    from optuna.trial import TrialState
+
+    monkeypatch.setitem(tuning.STUDY_SIZES, "smoke", dict(tuning.STUDY_SIZES["smoke"], timesteps=300))  # a run: 2x
+    studies = tuning.Studies("smoke", tmp_path)
+    add_timed_trials(
+        studies.open("sac", "navigation", 3), [(TrialState.COMPLETE, 3, 0.2), (TrialState.COMPLETE, 6, 0.5)]
+    )
+    (studies.folder("navigation", 3) / "sac").mkdir(parents=True)
+    (studies.folder("navigation", 3) / "sac" / "tuned.yaml").write_text("{}")  # the study finished
+    tuning.main(["--budget", "smoke", "--methods", "sac", "--seeds", "0", "--plan", "--results", str(tmp_path)])
+    assert cell_config("sac", "navigation", 3, 0, "smoke")["timesteps"] == 600
+    out = capsys.readouterr().out
+    assert "tuned_sac-navigation3-seed0: ≈12 min" in out  # the best trial's 6 min (not the other's 3) for 2x the steps
+    assert "≈ from the study's best trial, scaled by the agent-steps" in out
