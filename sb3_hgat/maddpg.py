@@ -27,7 +27,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from sb3_hgat.policies import soft_update
-from sb3_hgat.team import IncompatibleEnvError, TeamAlgorithm
+from sb3_hgat.team import IncompatibleEnvError, TeamAlgorithm, check_team_env
 
 
 def own_first(team: torch.Tensor) -> torch.Tensor:
@@ -155,8 +155,8 @@ class MADDPG(TeamAlgorithm, TD3):
         )
 
     def _setup_model(self) -> None:
-        if self.env is not None:
-            self.policy_kwargs = {**self.policy_kwargs, "n_agents": self.env.n_agents}
+        if self.env is not None:  # the critic's input is the whole team's: its size is fixed here
+            self.policy_kwargs = {**self.policy_kwargs, "n_agents": check_team_env(self.env)}
         super()._setup_model()
         if self.action_noise is None and self.exploration_noise > 0 and self.env is not None:
             dim = self.action_space.shape[0]
@@ -166,10 +166,10 @@ class MADDPG(TeamAlgorithm, TD3):
     @classmethod
     def check_new_env(cls, data: dict[str, Any], env: VecEnv) -> None:
         super().check_new_env(data, env)
-        trained = data["policy_kwargs"]["n_agents"]
-        if env.n_agents != trained:
+        trained, n_agents = data["policy_kwargs"]["n_agents"], check_team_env(env)
+        if n_agents != trained:
             raise IncompatibleEnvError(
-                f"this MADDPG model was trained on teams of {trained} and cannot run {env.n_agents} agents: "
+                f"this MADDPG model was trained on teams of {trained} and cannot run {n_agents} agents: "
                 "its critic reads every agent's observation and action, so its input grows with the team. "
                 "Train a new MADDPG for this size, or use a method that transfers (HGATSAC, MAAC, DGN, G2ANet)"
             )
