@@ -68,6 +68,11 @@ TRIAL_SEED = 100  # trial k trains on seed 100 + k, apart from the table's seeds
 CELLS = [("navigation", 3)]  # the cells studied (pursuit 4 too where the compute allows)
 
 
+def trial_minutes(trials: list[optuna.trial.FrozenTrial]) -> list[float]:
+    """Each finished trial's wall-clock minutes (what the reports and ``--plan`` go by)."""
+    return [t.duration.total_seconds() / 60 for t in trials if t.duration is not None]
+
+
 class Studies:
     """The equal-size studies of one budget, a study per method and cell, in one storage (``spec``:
     a journal file, an SQLite file or a database URL; default the budget's journal file)."""
@@ -131,7 +136,7 @@ class Studies:
         if not self.exists(algo, task, n_agents):
             return None
         finished = self.open(algo, task, n_agents).get_trials(deepcopy=False, states=FINISHED)
-        minutes = [t.duration.total_seconds() / 60 for t in finished if t.duration is not None]
+        minutes = trial_minutes(finished)
         return sum(minutes) / len(minutes) if minutes else None
 
     def tuned_run_minutes(self, job: tuple) -> float | None:
@@ -158,7 +163,7 @@ class Studies:
         out = self.folder(task, n_agents) / algo
         write_report(study, out)
         finished = study.get_trials(deepcopy=False, states=FINISHED)
-        minutes = [t.duration.total_seconds() / 60 for t in finished if t.duration is not None]
+        minutes = trial_minutes(finished)
         commits = Counter(t.user_attrs.get("commit") or "not recorded" for t in finished)
         record = {
             "algo": algo,
