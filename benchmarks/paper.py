@@ -490,29 +490,48 @@ def legacy(found: list[dict]) -> str:
     return " †" if found and not has_provenance(found[0]) else ""
 
 
-def return_table(
-    runs: dict[str, dict], methods: list[str], seeds: list[int], cells: list[tuple[str, int]]
+def cell_table(
+    runs: dict[str, dict],
+    methods: list[str],
+    seeds: list[int],
+    cells: list[tuple[str, int]],
+    heading: list[str],
+    value: Callable[[list[dict]], str],
 ) -> list[str]:
-    """Each cell's return and near misses: what tells the methods apart where every S% is 0."""
-    lines = [
-        "",
-        "Return (the agents' mean reward summed over an episode) / games that came within 0.2 of success",
-        "at some step (%; where success is a distance, over the runs that measured it), mean ± std over the",
-        "seeds that finished:",
-        "",
-        "| method | " + " | ".join(f"{t} N = {n}" for t, n in cells) + " |",
-        "|---|" + "---|" * len(cells),
-    ]
+    """A table of one figure per cell, ``value`` of its finished runs, marked as the S% table marks
+    a cell that lacks seeds or predates the provenance record."""
+    lines = ["", *heading, "", "| method | " + " | ".join(f"{t} N = {n}" for t, n in cells) + " |"]
+    lines.append("|---|" + "---|" * len(cells))
     for algo in methods:
         row = [NAMES[algo]]
         for task, n in cells:
             found = cell_runs(runs, algo, task, n, seeds)
-            near = mean_std([r.get("within", {}).get("0.2", np.nan) for r in found], 100)
-            ours = mean_std([r["mean_return"] for r in found]) + ("" if near == "n/a" else f" / {near}")
-            ours += f" [{len(found)} of {len(seeds)} seeds]" if len(found) < len(seeds) else ""
-            row.append(ours + legacy(found) if found else "not run")
+            missing = f" [{len(found)} of {len(seeds)} seeds]" if len(found) < len(seeds) else ""
+            row.append(value(found) + missing + legacy(found) if found else "not run")
         lines.append("| " + " | ".join(row) + " |")
     return lines
+
+
+def return_and_near_misses(found: list[dict]) -> str:
+    near = mean_std([r.get("within", {}).get("0.2", np.nan) for r in found], 100)
+    return mean_std([r["mean_return"] for r in found]) + ("" if near == "n/a" else f" / {near}")
+
+
+def minutes_a_run(found: list[dict]) -> str:
+    cpus = {" + ".join(r.get("cpus") or ["CPU not recorded"]) for r in found}
+    return mean_std([r["minutes"] for r in found]) + (" *" if len(cpus) > 1 else "")
+
+
+RETURN_HEADING = [
+    "Return (the agents' mean reward summed over an episode) / games that came within 0.2 of success",
+    "at some step (%; where success is a distance, over the runs that measured it), mean ± std over the",
+    "seeds that finished:",
+]
+MINUTES_HEADING = [
+    "Minutes a run (its wall-clock, training and evaluations, one torch thread), mean ± std over the seeds",
+    "that finished: what each row cost, since a method's tuned settings change its cost as well as its",
+    "score; * where the cell's runs ran on different CPUs (minutes compare only on one CPU):",
+]
 
 
 def table_markdown(
@@ -579,7 +598,8 @@ def table_markdown(
             + " | ".join(f"{100 * c['success_rate']:.1f} / {c['mel']:.1f}" for c in top)
             + " |"
         )
-        lines += return_table(runs, methods, seeds, cells)
+        lines += cell_table(runs, methods, seeds, cells, RETURN_HEADING, return_and_near_misses)
+        lines += cell_table(runs, methods, seeds, cells, MINUTES_HEADING, minutes_a_run)
     counted = table_runs(table, runs, methods, seeds, None if table == 3 else selected_cells(table, tasks))
     lines += [
         "",

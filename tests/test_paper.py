@@ -296,11 +296,33 @@ def test_a_table_gives_each_cells_return_and_near_misses_which_tell_methods_apar
     argv = ["--table", "2", "--tasks", "navigation11", "--methods", "maddpg", "maac", "hgatsac", "dgn"]
     main([*argv, "--seeds", "0", "1", "--aggregate-only", "--results", str(tmp_path)])
     table = (tmp_path / "paper_table2.md").read_text()
-    returns = table[table.index("Return (the agents' mean reward") :].splitlines()
+    returns = table[table.index("Return (the agents' mean reward") : table.index("Minutes a run")].splitlines()
     row = {line.split(" | ")[0][2:]: line.split(" | ")[3] for line in returns if line.startswith("| ")}
     assert row["HGATSAC (MAHGAC)"] == "-33.0 ± 1.4 / 3.0 ± 1.4"  # navigation N = 11, the third column
     assert row["MAAC"] == "-48.0 / 0.0 [1 of 2 seeds]"  # one seed: no spread
     assert row["MADDPG"] == "-60.0 [1 of 2 seeds]" and row["DGN"] == "not run"
+
+
+def test_a_table_gives_each_rows_minutes_a_run_and_marks_a_cell_whose_runs_ran_on_different_cpus(tmp_path):
+    cells = tmp_path / "paper_runs" / "laptop"
+    cells.mkdir(parents=True)
+    runs = {  # the tuned DGN costs three times the shared settings' DGN: the table must say so
+        "dgn-navigation3-seed0": (14.0, "AMD EPYC"),
+        "dgn-navigation3-seed1": (16.0, "Intel Xeon"),
+        "tuned_dgn-navigation3-seed0": (42.0, "AMD EPYC"),
+        "tuned_dgn-navigation3-seed1": (48.0, "AMD EPYC"),
+    }
+    for name, (minutes, cpu) in runs.items():
+        run = {"success_rate": 0.5, "mel": 12.0, "mean_return": 1.0, "minutes": minutes, "cpus": [cpu]}
+        run.update(seed=int(name[-1]), history=[], settings={}, provenance=provenance())
+        (cells / f"{name}.json").write_text(json.dumps(run))
+    main(["--table", "1", "--tasks", "navigation", "--seeds", "0", "1", "--aggregate-only", "--results", str(tmp_path)])
+    table = (tmp_path / "paper_table1.md").read_text()
+    minutes = table[table.index("Minutes a run") :].splitlines()
+    row = {line.split(" | ")[0][2:]: line.split(" | ")[1].rstrip(" |") for line in minutes if line.startswith("| ")}
+    assert row["DGN (tuned)"] == "45.0 ± 4.2"
+    assert row["DGN"] == "15.0 ± 1.4 *"  # one seed on each CPU: the spread is not the method's
+    assert row["MAAC"] == "not run"
 
 
 def test_the_plan_lists_the_runs_to_go_with_their_expected_minutes_and_runs_nothing(tmp_path, capsys):
