@@ -17,7 +17,9 @@ team frames), the episode length (the env's), the discount (the shared settings'
 shaping is defined with it), the CPU, and no logger, video or BenchMARL evaluation (our
 evaluations every ``eval_freq`` agent-steps on the evaluation games give the learning curve).
 
-A run killed mid-way (a session's end) goes on from its last checkpoint when it is started again.
+A run killed mid-way (a session's end) goes on from its last checkpoint when it is started again;
+one given a ``stop_at`` stops at a checkpoint before then (:class:`PauseOnTime`), to go on in a
+later piece (``benchmarks.grid work --time-limit M --in-pieces``).
 BenchMARL checkpoints (the last two kept) hold the models, our learning curve and the kept
 wall-clock; an off-policy run's (MASAC, MADDPG) also the filled part of its replay buffer, which
 it needs to go on as it was (BenchMARL's own buffer record is its whole preallocated storage, a
@@ -60,6 +62,7 @@ from sb3_hgat.evaluation import evaluate
 from sb3_hgat.provenance import cpu_model, provenance
 from sb3_hgat.registry import make_env, task_spec
 from sb3_hgat.settings import EVAL_SEED, make_eval_envs
+from sb3_hgat.training import TrainingPaused
 
 PREFIX = "benchmarl_"  # a BenchMARL row's method name in the tables: benchmarl_mappo, ...
 ALGORITHMS = tuple(m.removeprefix(PREFIX) for m in BENCHMARL_METHODS)
@@ -277,6 +280,38 @@ class Evaluations(Callback):
             print(f"{self.label}: {steps} agent-steps: {result}", flush=True)
 
 
+class PauseOnTime(Callback):
+    """Stop a run at its last checkpoint before ``stop_at`` (a ``time.time()``): when the iteration
+    under way would leave no time for another, its end writes a checkpoint (BenchMARL's interval set
+    to one iteration, then back), and the next iteration raises :class:`TrainingPaused` before it trains."""
+
+    def __init__(self, stop_at: float, out: Path, n_agents: int) -> None:
+        super().__init__()
+        self.stop_at, self.out, self.n_agents = stop_at, out, n_agents
+        self.last_batch: float | None = None  # when the iteration before began
+        self.interval: int | None = None  # BenchMARL's, while a checkpoint is asked for
+        self.saved_frames: int | None = None
+
+    def __getstate__(self) -> dict[str, Any]:  # BenchMARL pickles its callbacks, the experiment left out
+        return {k: v for k, v in self.__dict__.items() if k != "experiment"}
+
+    def on_batch_collected(self, batch: Any) -> None:
+        if self.saved_frames is not None:
+            raise TrainingPaused(self.out, self.saved_frames * self.n_agents)
+        now = time.time()
+        iteration = 0.0 if self.last_batch is None else now - self.last_batch
+        self.last_batch = now
+        if self.interval is None and now + 2 * iteration >= self.stop_at:  # this one ends the last in time
+            config = self.experiment.config
+            self.interval = config.checkpoint_interval
+            config.checkpoint_interval = config.collected_frames_per_batch(self.experiment.on_policy)
+
+    def on_state_dict(self, state_dict: dict[str, Any]) -> None:
+        if self.interval is not None:  # the checkpoint asked for: the schedule as it was, the run to stop
+            self.experiment.config.checkpoint_interval = self.interval
+            self.saved_frames = self.experiment.total_frames
+
+
 def run_name(algo: str, task: str, n_agents: int, seed: int) -> str:
     return f"{PREFIX}{algo}-{task}{n_agents}-seed{seed}"
 
@@ -291,12 +326,15 @@ def run(
     runs: Path = Path("runs"),
     overrides: dict[str, Any] | None = None,
     callbacks: list[Any] | None = None,
+    stop_at: float | None = None,
 ) -> dict[str, Any]:
     """Train BenchMARL's ``algo`` on the cell, evaluate it as every other row is, write its JSON;
     a run folder with checkpoints goes on from the newest one that loads.
 
     ``overrides`` change BenchMARL's experiment settings (the smoke test's small batches);
-    ``callbacks`` are BenchMARL callbacks added to the run's own."""
+    ``callbacks`` are BenchMARL callbacks added to the run's own. With ``stop_at`` (a
+    ``time.time()``) a run still training then has stopped at a checkpoint before it and raises
+    :class:`sb3_hgat.training.TrainingPaused`, writing no JSON."""
     torch.set_num_threads(1)
     cell = cell_config("sac", task, n_agents, seed, budget)  # the cell's task, env, budget and evaluation
     frames = cell["timesteps"] // n_agents
@@ -308,6 +346,7 @@ def run(
     evaluations = Evaluations(eval_env, n_agents, cell["eval_freq"], cell["eval_episodes"], history, out.name)
     algorithm = algorithm_config(algo)
     config = checkpointed(experiment_config(frames, cell["algorithm"]["gamma"], out, overrides), algorithm.on_policy())
+    pause = [] if stop_at is None else [PauseOnTime(stop_at, out, n_agents)]
     experiment, resumed_from = None, None
     for checkpoint in [*checkpoints(out), None]:  # the newest that loads; None: from the start
         config.restore_file = None if checkpoint is None else str(checkpoint)
@@ -319,7 +358,7 @@ def run(
                 critic_model_config=MlpConfig.get_from_yaml(),
                 seed=seed,
                 config=config,
-                callbacks=[evaluations, *(callbacks or [])],
+                callbacks=[evaluations, *pause, *(callbacks or [])],
             )
         except (RuntimeError, EOFError, pickle.UnpicklingError) as error:  # cut short by a kill mid-write
             print(f"{out.name}: {checkpoint} does not load ({error}); trying the one before", flush=True)

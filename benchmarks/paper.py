@@ -202,7 +202,8 @@ FROM_LAPTOP = (
 )
 
 
-PAUSABLE = ("train", "tuned")  # the kinds of cell that train one run, which can stop on time and keep a pace
+PACED = ("train", "tuned")  # the kinds of cell that train one SB3 run, whose attempts keep a pace here
+PAUSABLE = (*PACED, "benchmarl")  # the kinds of cell that can stop on time at a checkpoint
 
 
 def minutes_to_go(job: tuple, runs: Path) -> tuple[float, int, int] | None:
@@ -210,7 +211,7 @@ def minutes_to_go(job: tuple, runs: Path) -> tuple[float, int, int] | None:
     its agent-steps done and in all; None for a run not started (or of a kind that keeps no pace
     here: a curriculum, BenchMARL's)."""
     out = runs / "paper" / job[4] / job_name(job)
-    if job[5] not in PAUSABLE or (kept := pace(out)) is None:
+    if job[5] not in PACED or (kept := pace(out)) is None:
         return None
     (steps, seconds), total = kept, int(yaml.safe_load((out / "hyperparams.yaml").read_text())["timesteps"])
     return seconds / steps * max(0, total - steps) / 60, steps, total
@@ -288,7 +289,7 @@ def run_cell(
 
     A cell killed mid-way (a session's end) goes on from its last checkpoint, replay buffer
     included, when the grid is started again. With ``stop_at`` (a ``time.time()``) a cell of one
-    run (not a curriculum, not BenchMARL's) still training then stops at a checkpoint and raises
+    run (not a curriculum) still training then stops at a checkpoint and raises
     :class:`sb3_hgat.training.TrainingPaused`."""
     import torch
 
@@ -300,7 +301,7 @@ def run_cell(
     if kind == "benchmarl":  # a maintained library's algorithm on the cell: its own runner writes the JSON
         from benchmarks.benchmarl_baselines import run
 
-        run(algo.removeprefix("benchmarl_"), task, n_agents, seed, budget, results, runs)
+        run(algo.removeprefix("benchmarl_"), task, n_agents, seed, budget, results, runs, stop_at=stop_at)
         return name
     out = runs / "paper" / budget / name
     record_attempt(out)

@@ -13,6 +13,7 @@ from tensordict.nn import TensorDictModule  # noqa: E402
 
 from benchmarks import benchmarl_baselines as bench  # noqa: E402
 from sb3_hgat.envs import make_vec_env  # noqa: E402
+from sb3_hgat.training import TrainingPaused  # noqa: E402
 
 SMALL = dict(  # BenchMARL's batches cut to a smoke run's few hundred frames
     on_policy_collected_frames_per_batch=100,
@@ -139,13 +140,31 @@ def test_a_killed_run_goes_on_from_its_last_checkpoint(algo, tmp_path):
     assert bench.checkpoints(folder) == [] and (folder / "policy.pt").is_file()
 
 
+def test_a_run_past_its_stop_time_pauses_at_a_checkpoint_and_goes_on_from_it(tmp_path):
+    """Given a ``stop_at`` already past, the run writes a checkpoint at its first iteration's end
+    and stops before the next trains, with no JSON; started again it goes on from there to the
+    budget and curve of a run never stopped, its checkpoint schedule as BenchMARL's was."""
+    results, runs = tmp_path / "results", tmp_path / "runs"
+    with pytest.raises(TrainingPaused) as paused:
+        bench.run("masac", "navigation", 3, 0, "smoke", results, runs, SMALL, stop_at=0.0)
+    assert paused.value.steps == 300  # the first iteration's 100 frames of 3 agents
+    folder = runs / "benchmarl/smoke/" / bench.run_name("masac", "navigation", 3, 0)
+    assert [c.name for c in bench.checkpoints(folder)] == ["checkpoint_100.pt"]  # not BenchMARL's every 500
+    assert not (results / "paper_runs").exists()
+    summary = bench.run("masac", "navigation", 3, 0, "smoke", results, runs, SMALL)
+    assert summary["resumed_from_frames"] == 100 and summary["timesteps"] == 600
+    assert [h["timesteps"] for h in summary["history"]] == [300, 600]
+    assert summary["settings"]["benchmarl"]["experiment"]["checkpoint_interval"] == 500
+
+
 def test_the_grid_queues_and_runs_benchmarls_rows_as_its_own(tmp_path, monkeypatch, capsys):
     """``benchmarks.grid`` takes BenchMARL's methods like the project's: queued once, run by a
     worker through BenchMARL, collected where ``--aggregate-only`` reads them."""
     from benchmarks import grid
 
     small = bench.run
-    monkeypatch.setattr(bench, "run", lambda *args: small(*args, overrides=SMALL))  # the worker's, in this process
+    # the worker's, in this process
+    monkeypatch.setattr(bench, "run", lambda *args, **kwargs: small(*args, overrides=SMALL, **kwargs))
     results, runs, storage = tmp_path / "results", tmp_path / "runs", str(tmp_path / "grid.log")
     argv = ["--storage", storage, "--budget", "smoke", "--tasks", "navigation3", "--seeds", "0"]
     argv += ["--methods", "benchmarl_mappo", "sac", "--results", str(results), "--runs", str(runs)]
