@@ -4,6 +4,7 @@ each method's best settings re-run on the table's seeds as the table's "tuned" r
     python -m benchmarks.tuning --methods maac dgn g2anet maddpg sac hgatsac [--workers 2]
     python -m benchmarks.tuning --plan            # the trials and tuned runs to go, and their minutes
     python -m benchmarks.tuning --report-only     # the studies' reports from their trials so far
+    python -m benchmarks.tuning --time-limit 150  # a session's or batch job's minutes: nothing is cut short
 
 Every study searches its method's space (``sb3_hgat.tune.search_space.SPACES``) over the cell's
 shared settings (``benchmarks.paper.cell_config``: the task's recipe, what every row of the table
@@ -21,12 +22,18 @@ study writes its report (``sb3-hgat tune report``'s table and plots) and ``tuned
 trial's settings, into ``benchmarks/results/tuning/<budget>/<cell>/<method>/``; ``benchmarks.paper``'s
 tuned cells lay them over the cell's settings (``tuned_<method>-<task><N>-seed<s>.json``, resumable
 as every cell; ``python -m benchmarks.grid submit --tuned`` queues them for the grid's workers).
+
+With ``--time-limit M`` a study starts a trial only where its finished trials' mean minutes (a
+quarter spare) fit in what is left of M (its first trial, with no such mean, always starts), and a
+tuned run starts where a piece of it fits and pauses at a checkpoint near M, to go on in the next
+call, as ``benchmarks.grid work --time-limit M --in-pieces`` does.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import time
 import warnings
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
@@ -38,6 +45,7 @@ import yaml
 from optuna.storages import BaseStorage
 from optuna.trial import FixedTrial, TrialState
 
+from benchmarks.grid import SAVE_MINUTES, SHORTEST_PIECE, SLACK
 from benchmarks.paper import (
     METHODS,
     RESULTS,
@@ -50,6 +58,7 @@ from benchmarks.paper import (
     tuning_folder,
 )
 from sb3_hgat.provenance import provenance
+from sb3_hgat.training import TrainingPaused
 from sb3_hgat.tune.cli import open_study
 from sb3_hgat.tune.objective import Objective
 from sb3_hgat.tune.report import write_report
@@ -194,8 +203,18 @@ def base_config(algo: str, task: str, n_agents: int, budget: str) -> dict:
     return dict(config, timesteps=size["timesteps"], eval_episodes=size["eval_episodes"])
 
 
-def tune(algo: str, task: str, n_agents: int, budget: str, results: Path = RESULTS, spec: str | None = None) -> str:
-    """Run ``algo``'s study to its size (in its own process: one torch thread), then write its report."""
+def tune(
+    algo: str,
+    task: str,
+    n_agents: int,
+    budget: str,
+    results: Path = RESULTS,
+    spec: str | None = None,
+    deadline: float | None = None,
+) -> str:
+    """Run ``algo``'s study to its size (in its own process: one torch thread), then write its
+    report; with a ``deadline`` (a ``time.time()``), start no trial that its finished trials say
+    would end after it."""
     import torch
 
     torch.set_num_threads(1)
@@ -208,8 +227,12 @@ def tune(algo: str, task: str, n_agents: int, budget: str, results: Path = RESUL
         trial.set_user_attr("commit", commit)
         return objective(trial)
 
+    def fits() -> bool:
+        each = studies.minutes_a_trial(algo, task, n_agents)
+        return deadline is None or each is None or time.time() + 60 * SLACK * each <= deadline
+
     trials = studies.size["trials"]
-    run_worker(study, recorded, trials, trials, storage=studies.storage, log=lambda _: None)
+    run_worker(study, recorded, trials, trials, storage=studies.storage, log=lambda _: None, may_start=fits)
     studies.report(algo, task, n_agents)
     return algo
 
@@ -236,9 +259,17 @@ def main(argv: list[str] | None = None) -> None:
         "--plan", action="store_true", help="only list the trials and tuned runs to go, with their expected minutes"
     )
     parser.add_argument("--report-only", action="store_true", help="only write the studies' reports")
+    parser.add_argument(
+        "--time-limit",
+        type=float,
+        help="minutes this call may run: start only the trials that fit, pause a tuned run at a checkpoint near it",
+    )
     parser.add_argument("--results", type=Path, default=RESULTS)
     parser.add_argument("--runs", type=Path, default=Path("runs"))
     args = parser.parse_args(argv)
+    if args.time_limit is not None and args.time_limit <= 0:
+        parser.error(f"--time-limit is in minutes and must be positive, got {args.time_limit}")
+    deadline = None if args.time_limit is None else time.time() + 60 * args.time_limit
     studies = Studies(args.budget, args.results, args.storage)
     cells = [(algo, task, n) for task, n in CELLS for algo in args.methods]
     if args.report_only:
@@ -265,15 +296,31 @@ def main(argv: list[str] | None = None) -> None:
             print(plan(todo, done, args.workers, runs=args.runs, guess=guess))
         return
     with ProcessPoolExecutor(max(1, args.workers)) as pool:
-        futures = [pool.submit(tune, *cell, args.budget, args.results, args.storage) for cell, k in to_go.items() if k]
-        for future in futures:
-            print(f"study of {future.result()} finished", flush=True)
+        work = [cell for cell, k in to_go.items() if k]
+        studied = [(cell, pool.submit(tune, *cell, args.budget, args.results, args.storage, deadline)) for cell in work]
+        for cell, future in studied:
+            future.result()
+            k = studies.trials_to_go(*cell)
+            print(f"study of {cell[0]}: " + (f"{k} trials to go (the time limit)" if k else "done"), flush=True)
         for cell in cells:  # a study finished by another worker has its report too
             studies.report(*cell)
         jobs = tuned_jobs(args.methods, args.seeds, args.budget, args.results)
         todo = runs_to_go(jobs, finished_runs(args.budget, args.results))
-        for future in [pool.submit(run_cell, job, args.results, args.runs) for job in todo]:
-            print(f"finished {future.result()}", flush=True)
+        futures = {job_name(job): pool.submit(tuned_piece, job, args.results, args.runs, deadline) for job in todo}
+        for name, future in futures.items():
+            print(f"{name}: {future.result()}", flush=True)
+
+
+def tuned_piece(job: tuple, results: Path, runs: Path, deadline: float | None) -> str:
+    """Run a tuned cell to its end, or with a ``deadline`` (a ``time.time()``) as far as it gets:
+    not started where no piece of ``SHORTEST_PIECE`` minutes fits, paused at a checkpoint near it."""
+    if deadline is not None and time.time() + 60 * (SHORTEST_PIECE + SAVE_MINUTES) > deadline:
+        return "not started (the time limit)"
+    try:
+        run_cell(job, results, runs, None if deadline is None else deadline - 60 * SAVE_MINUTES)
+    except TrainingPaused as paused:
+        return f"paused at {paused.steps} agent-steps (the time limit); run this again to go on"
+    return "finished"
 
 
 if __name__ == "__main__":

@@ -67,11 +67,20 @@ def test_a_tuned_cell_without_its_study_says_which_study_to_run(tmp_path):
         tuned_settings("dgn", "navigation", 3, "laptop", tmp_path)
 
 
-def add_timed_trials(study, trials):
-    """Finished trials of known minutes (state, minutes, value), as a study resumed from a journal has."""
+def add_timed_trials(study, trials, algo=None):
+    """Finished trials of known minutes (state, minutes, value), as a study resumed from a journal has;
+    with ``algo``, each with a draw from its search space (what a report reads)."""
     import datetime
 
     import optuna
+
+    from sb3_hgat.tune.search_space import SPACES
+
+    params, distributions = {}, {}
+    if algo is not None:
+        drawn = optuna.create_study().ask()
+        SPACES[algo](drawn)
+        params, distributions = drawn.params, drawn.distributions
 
     start = datetime.datetime(2026, 12, 24, 12, 0)
     for state, minutes, value in trials:
@@ -82,8 +91,8 @@ def add_timed_trials(study, trials):
                 value=value,
                 datetime_start=start,
                 datetime_complete=start + datetime.timedelta(minutes=minutes),
-                params={},
-                distributions={},
+                params=params,
+                distributions=distributions,
                 user_attrs={},
                 system_attrs={},
                 intermediate_values={},
@@ -123,3 +132,44 @@ def test_the_plan_guesses_a_tuned_runs_minutes_from_its_studys_best_trial_before
     out = capsys.readouterr().out
     assert "tuned_sac-navigation3-seed0: ≈12 min" in out  # the best trial's 6 min (not the other's 3) for 2x the steps
     assert "≈ from the study's best trial, scaled by the agent-steps" in out
+
+
+def test_a_time_limit_starts_no_trial_or_tuned_run_that_would_not_fit_and_pauses_one_that_runs_long(
+    tmp_path, capsys, monkeypatch
+):
+    import time
+    from pathlib import Path
+
+    from optuna.trial import TrialState
+
+    from sb3_hgat.training import TrainingPaused
+
+    monkeypatch.setitem(tuning.STUDY_SIZES, "smoke", dict(tuning.STUDY_SIZES["smoke"], trials=5))
+    studies = tuning.Studies("smoke", tmp_path)
+    add_timed_trials(studies.open("sac", "navigation", 3), [(TrialState.COMPLETE, 10, 0.5)] * 2, "sac")  # 10 min each
+    add_timed_trials(studies.open("maddpg", "navigation", 3), [(TrialState.COMPLETE, 1, 0.5)] * 5, "maddpg")  # done
+    (studies.folder("navigation", 3) / "maddpg").mkdir(parents=True)
+    (studies.folder("navigation", 3) / "maddpg" / "tuned.yaml").write_text("{}")
+    argv = ["--budget", "smoke", "--methods", "sac", "maddpg", "--seeds", "0", "--workers", "1"]
+    tuning.main([*argv, "--time-limit", "5", "--results", str(tmp_path), "--runs", str(tmp_path / "runs")])
+    out = capsys.readouterr().out
+    assert "study of sac: 3 trials to go (the time limit)" in out  # 10 min (a quarter spare) do not fit in 5
+    assert len(studies.open("sac", "navigation", 3).trials) == 2  # none begun, none lost
+    assert "tuned_maddpg-navigation3-seed0: not started (the time limit)" in out  # no 10-min piece fits
+    assert not (tmp_path / "paper_runs").exists() and not (tmp_path / "runs").exists()
+    with pytest.raises(SystemExit):
+        tuning.main([*argv, "--time-limit", "0", "--results", str(tmp_path)])
+    assert "--time-limit is in minutes and must be positive, got 0.0" in capsys.readouterr().err
+
+    asked = {}
+
+    def paused_run(job, results: Path, runs: Path, stop_at: float | None) -> str:
+        asked["stop_at"] = stop_at
+        raise TrainingPaused(runs, 300)
+
+    monkeypatch.setattr(tuning, "run_cell", paused_run)
+    deadline = time.time() + 60 * 30
+    job = ("maddpg", "navigation", 3, 0, "smoke", "tuned")
+    said = tuning.tuned_piece(job, tmp_path, tmp_path / "runs", deadline)
+    assert said == "paused at 300 agent-steps (the time limit); run this again to go on"
+    assert asked["stop_at"] == deadline - 60 * tuning.SAVE_MINUTES  # the grid's margin for the save

@@ -106,15 +106,17 @@ def run_worker(
     log: Callable[[str], None] = print,
     *,
     storage: BaseStorage,
+    may_start: Callable[[], bool] | None = None,
 ) -> int:
     """Run up to ``n_trials`` trials here (failed ones count), stopping when the study holds
-    ``max_total_trials`` finished ones (default: ``n_trials``). Returns the trials it ran.
-    ``storage`` is the study's (what beats for the trials and fails a dead worker's)."""
+    ``max_total_trials`` finished ones (default: ``n_trials``), or before a trial where
+    ``may_start()`` says no (a time limit's: a trial cut short by a session's end is lost). Returns
+    the trials it ran. ``storage`` is the study's (what beats for the trials and fails a dead worker's)."""
     cap = n_trials if max_total_trials is None else max_total_trials
     for number in fail_dead_workers_trials(study, storage):
         log(f"trial {number}: its worker died; marked failed")
     done = 0
-    while done < n_trials and n_finished(study) < cap:
+    while done < n_trials and n_finished(study) < cap and (may_start is None or may_start()):
         with warnings.catch_warnings():  # Optuna warns that heartbeats belong to optimize(); we beat ourselves
             warnings.simplefilter("ignore", UserWarning)
             # the trial is created with this worker's name on it: killed between ask and
