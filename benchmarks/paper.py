@@ -745,10 +745,12 @@ def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
     def few(found: list[dict]) -> str:
         return f" [{len(found)} of {len(seeds)} seeds]" if len(found) < len(seeds) else ""
 
-    def s_percent(found: list[dict], label: str = "") -> str:
+    def s_percent(found: list[dict], label: str = "", tied: list[list[dict]] | None = None) -> str:
+        """``found``'s S%, marked † where it or a cell ``tied`` with it predates the provenance record."""
         if not found:
             return "not run"
-        return f"{mean_std([100 * r['success_rate'] for r in found])}{label}{legacy(found)}{few(found)}"
+        mark = " †" if any(legacy(cell) for cell in tied or [found]) else ""
+        return f"{mean_std([100 * r['success_rate'] for r in found])}{label}{mark}{few(found)}"
 
     lines = [
         "| task, N | HGATSAC | best baseline | paper's MAHGAC | scripted reference | agent-steps |",
@@ -765,7 +767,7 @@ def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
         if others:
             leaders = [algo for algo, value in others.items() if value == max(others.values())]
             named = "all" if len(leaders) == len(others) > 1 else ", ".join(map(short_name, leaders))
-            baseline = s_percent(cells[leaders[0]], f" ({named})")
+            baseline = s_percent(cells[leaders[0]], f" ({named})", [cells[algo] for algo in leaders])
         ours = cells["hgatsac"]
         budget_of_cell = steps(cell_config("hgatsac", task, n, 0, budget)["timesteps"])
         scripted = 100 * reference(task, n)["success_rate"]

@@ -433,6 +433,22 @@ def test_tuned_rows_are_table_1s_and_a_leader_is_named_without_nested_parenthese
     ]
 
 
+def test_the_glance_marks_a_tie_of_baselines_where_any_of_the_tied_cells_predates_the_record(tmp_path):
+    from benchmarks.paper import glance_markdown
+
+    cells = tmp_path / "paper_runs" / "laptop"
+    cells.mkdir(parents=True)
+    for name in ("maddpg-line5", "maac-line5", "hgatsac-line5"):
+        for seed in (0, 1, 2):
+            run = {"success_rate": 0.9 if name.startswith("hgatsac") else 0.0, "mel": 11.0, "minutes": 1.0}
+            run.update(seed=seed, mean_return=-5.0, history=[])
+            if name != "maac-line5":  # MAAC's runs predate the record of commit and settings
+                run.update(settings={}, provenance=provenance())
+            (cells / f"{name}-seed{seed}.json").write_text(json.dumps(run))
+    (row,) = [line for line in glance_markdown("laptop", tmp_path).splitlines() if line.startswith("| line, 5 |")]
+    assert "| 0.0 ± 0.0 (all) † |" in row  # MADDPG's cell is today's, but the tie is also MAAC's
+
+
 def test_a_plan_at_the_paper_budget_scales_the_laptop_runs_by_agent_steps_as_a_guess(tmp_path, capsys):
     folder = tmp_path / "results" / "paper_runs" / "laptop"
     folder.mkdir(parents=True)
