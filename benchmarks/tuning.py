@@ -301,7 +301,8 @@ def main(argv: list[str] | None = None) -> None:
         for cell, future in studied:
             future.result()
             k = studies.trials_to_go(*cell)
-            print(f"study of {cell[0]}: " + (f"{k} trials to go (the time limit)" if k else "done"), flush=True)
+            left = f"{k} trial{'s' * (k != 1)} to go (the time limit)" if k else "done"
+            print(f"study of {cell[0]}: {left}", flush=True)
         for cell in cells:  # a study finished by another worker has its report too
             studies.report(*cell)
         jobs = tuned_jobs(args.methods, args.seeds, args.budget, args.results)

@@ -144,17 +144,17 @@ def test_a_time_limit_starts_no_trial_or_tuned_run_that_would_not_fit_and_pauses
 
     from sb3_hgat.training import TrainingPaused
 
-    monkeypatch.setitem(tuning.STUDY_SIZES, "smoke", dict(tuning.STUDY_SIZES["smoke"], trials=5))
+    assert tuning.STUDY_SIZES["smoke"]["trials"] == 2  # the pool's processes see the module as it is: no patching
     studies = tuning.Studies("smoke", tmp_path)
-    add_timed_trials(studies.open("sac", "navigation", 3), [(TrialState.COMPLETE, 10, 0.5)] * 2, "sac")  # 10 min each
-    add_timed_trials(studies.open("maddpg", "navigation", 3), [(TrialState.COMPLETE, 1, 0.5)] * 5, "maddpg")  # done
+    add_timed_trials(studies.open("sac", "navigation", 3), [(TrialState.COMPLETE, 10, 0.5)], "sac")  # 10 min a trial
+    add_timed_trials(studies.open("maddpg", "navigation", 3), [(TrialState.COMPLETE, 1, 0.5)] * 2, "maddpg")  # done
     (studies.folder("navigation", 3) / "maddpg").mkdir(parents=True)
     (studies.folder("navigation", 3) / "maddpg" / "tuned.yaml").write_text("{}")
     argv = ["--budget", "smoke", "--methods", "sac", "maddpg", "--seeds", "0", "--workers", "1"]
     tuning.main([*argv, "--time-limit", "5", "--results", str(tmp_path), "--runs", str(tmp_path / "runs")])
     out = capsys.readouterr().out
-    assert "study of sac: 3 trials to go (the time limit)" in out  # 10 min (a quarter spare) do not fit in 5
-    assert len(studies.open("sac", "navigation", 3).trials) == 2  # none begun, none lost
+    assert "study of sac: 1 trial to go (the time limit)" in out  # 10 min (a quarter spare) do not fit in 5
+    assert len(studies.open("sac", "navigation", 3).trials) == 1  # none begun, none lost
     assert "tuned_maddpg-navigation3-seed0: not started (the time limit)" in out  # no 10-min piece fits
     assert not (tmp_path / "paper_runs").exists() and not (tmp_path / "runs").exists()
     with pytest.raises(SystemExit):
