@@ -149,6 +149,16 @@ def take_run(study: optuna.Study, storage: BaseStorage, fits: Callable[[tuple], 
     return None
 
 
+def piece_fits(deadline: float) -> bool:
+    """Whether a piece of ``SHORTEST_PIECE`` minutes, and its save, fits before ``deadline``."""
+    return time.time() + 60 * (SHORTEST_PIECE + SAVE_MINUTES) <= deadline
+
+
+def stop_time(deadline: float | None) -> float | None:
+    """When a run must stop to save its checkpoint by ``deadline`` (None: no limit)."""
+    return None if deadline is None else deadline - 60 * SAVE_MINUTES
+
+
 def time_left_check(deadline: float, results: Path, runs: Path | None = None) -> Callable[[tuple], bool]:
     """Whether a run is expected to finish before ``deadline`` (its estimate, from its own pace where
     it has started under ``runs``, else from finished runs: :func:`benchmarks.paper.estimate`, times
@@ -192,8 +202,7 @@ def work(
             continue
         fits = (lambda job: True) if deadline is None else time_left_check(deadline, results, runs)  # today's
         if deadline is not None and in_pieces:
-            piece_fits = time.time() + 60 * (SHORTEST_PIECE + SAVE_MINUTES) <= deadline
-            fits = functools.partial(fits_or_pauses, fits, piece_fits)
+            fits = functools.partial(fits_or_pauses, fits, piece_fits(deadline))
         trial = take_run(study, storage, fits)
         if trial is None:
             log("no waiting run is expected to finish in the time left (python -m benchmarks.paper --plan)")
@@ -201,7 +210,7 @@ def work(
         trial.set_user_attr("worker", worker_name())
         job = tuple(trial.user_attrs["job"])
         log(f"{job_name(job)}: running")
-        stop_at = None if deadline is None else deadline - 60 * SAVE_MINUTES
+        stop_at = stop_time(deadline)
         try:
             with heartbeat(study, storage, trial):
                 name = run_cell(job, results, runs, stop_at)  # type: ignore[arg-type]

@@ -472,9 +472,14 @@ def table_runs(
     return [run for algo in methods for task, n in shown for run in cell_runs(runs, algo, task, n, seeds)]
 
 
+def machine(run: dict) -> str:
+    """The CPU(s) a run ran on, as the tables name them."""
+    return " + ".join(run.get("cpus") or ["CPU not recorded"])
+
+
 def machines(runs: list[dict]) -> str:
     """Which CPUs the runs ran on, with how many runs each: minutes from different CPUs do not compare."""
-    counts = Counter(" + ".join(r.get("cpus") or ["CPU not recorded"]) for r in runs)
+    counts = Counter(map(machine, runs))
     return "on " + "; ".join(f"{cpu} ({n} run{'s' * (n != 1)})" for cpu, n in counts.most_common())
 
 
@@ -519,8 +524,7 @@ def return_and_near_misses(found: list[dict]) -> str:
 
 
 def minutes_a_run(found: list[dict]) -> str:
-    cpus = {" + ".join(r.get("cpus") or ["CPU not recorded"]) for r in found}
-    return mean_std([r["minutes"] for r in found]) + (" *" if len(cpus) > 1 else "")
+    return mean_std([r["minutes"] for r in found]) + (" *" if len(set(map(machine, found))) > 1 else "")
 
 
 RETURN_HEADING = [

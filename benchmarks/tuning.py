@@ -45,7 +45,7 @@ import yaml
 from optuna.storages import BaseStorage
 from optuna.trial import FixedTrial, TrialState
 
-from benchmarks.grid import SAVE_MINUTES, SHORTEST_PIECE, SLACK
+from benchmarks.grid import SLACK, piece_fits, stop_time
 from benchmarks.paper import (
     METHODS,
     RESULTS,
@@ -80,6 +80,14 @@ CELLS = [("navigation", 3)]  # the cells studied (pursuit 4 too where the comput
 def trial_minutes(trials: list[optuna.trial.FrozenTrial]) -> list[float]:
     """Each finished trial's wall-clock minutes (what the reports and ``--plan`` go by)."""
     return [t.duration.total_seconds() / 60 for t in trials if t.duration is not None]
+
+
+def mean_trial_minutes(study: optuna.Study) -> float | None:
+    """The mean minutes of the study's finished trials, pruned ones included (so the pruner's
+    savings count as they fell); None before any finished. Another method's are no guide: one
+    method's trial took 10 times another's on the same cell."""
+    minutes = trial_minutes(study.get_trials(deepcopy=False, states=FINISHED))
+    return sum(minutes) / len(minutes) if minutes else None
 
 
 class Studies:
@@ -139,14 +147,8 @@ class Studies:
         return max(0, self.size["trials"] - len(finished))
 
     def minutes_a_trial(self, algo: str, task: str, n_agents: int) -> float | None:
-        """The mean minutes of the study's finished trials, pruned ones included (so the pruner's
-        savings count as they fell); None before any finished. Another method's are no guide: one
-        method's trial took 10 times another's on the same cell."""
-        if not self.exists(algo, task, n_agents):
-            return None
-        finished = self.open(algo, task, n_agents).get_trials(deepcopy=False, states=FINISHED)
-        minutes = trial_minutes(finished)
-        return sum(minutes) / len(minutes) if minutes else None
+        """The study's :func:`mean_trial_minutes`; None where it has not begun."""
+        return mean_trial_minutes(self.open(algo, task, n_agents)) if self.exists(algo, task, n_agents) else None
 
     def tuned_run_minutes(self, job: tuple) -> float | None:
         """A guess at a tuned run's minutes before any has finished: its study's best trial's,
@@ -228,7 +230,7 @@ def tune(
         return objective(trial)
 
     def fits() -> bool:
-        each = studies.minutes_a_trial(algo, task, n_agents)
+        each = mean_trial_minutes(study)
         return deadline is None or each is None or time.time() + 60 * SLACK * each <= deadline
 
     trials = studies.size["trials"]
@@ -314,11 +316,11 @@ def main(argv: list[str] | None = None) -> None:
 
 def tuned_piece(job: tuple, results: Path, runs: Path, deadline: float | None) -> str:
     """Run a tuned cell to its end, or with a ``deadline`` (a ``time.time()``) as far as it gets:
-    not started where no piece of ``SHORTEST_PIECE`` minutes fits, paused at a checkpoint near it."""
-    if deadline is not None and time.time() + 60 * (SHORTEST_PIECE + SAVE_MINUTES) > deadline:
+    not started where no piece fits (``benchmarks.grid.piece_fits``), paused at a checkpoint near it."""
+    if deadline is not None and not piece_fits(deadline):
         return "not started (the time limit)"
     try:
-        run_cell(job, results, runs, None if deadline is None else deadline - 60 * SAVE_MINUTES)
+        run_cell(job, results, runs, stop_time(deadline))
     except TrainingPaused as paused:
         return f"paused at {paused.steps} agent-steps (the time limit); run this again to go on"
     return "finished"

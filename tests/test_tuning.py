@@ -6,7 +6,7 @@ import json
 import pytest
 import yaml
 
-from benchmarks import tuning
+from benchmarks import grid, tuning
 from benchmarks.paper import cell_config
 from benchmarks.paper import main as paper_main
 from sb3_hgat.experiment import deep_update
@@ -172,4 +172,4 @@ def test_a_time_limit_starts_no_trial_or_tuned_run_that_would_not_fit_and_pauses
     job = ("maddpg", "navigation", 3, 0, "smoke", "tuned")
     said = tuning.tuned_piece(job, tmp_path, tmp_path / "runs", deadline)
     assert said == "paused at 300 agent-steps (the time limit); run this again to go on"
-    assert asked["stop_at"] == deadline - 60 * tuning.SAVE_MINUTES  # the grid's margin for the save
+    assert asked["stop_at"] == deadline - 60 * grid.SAVE_MINUTES  # the grid's margin for the save
