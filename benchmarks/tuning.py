@@ -216,7 +216,7 @@ def tune(
 ) -> str:
     """Run ``algo``'s study to its size (in its own process: one torch thread), then write its
     report; with a ``deadline`` (a ``time.time()``), start no trial that its finished trials say
-    would end after it."""
+    would end after it. Returns where the study stands, with why it is left unfinished."""
     import torch
 
     torch.set_num_threads(1)
@@ -229,14 +229,28 @@ def tune(
         trial.set_user_attr("commit", commit)
         return objective(trial)
 
+    refused = []
+
     def fits() -> bool:
         each = mean_trial_minutes(study)
-        return deadline is None or each is None or time.time() + 60 * SLACK * each <= deadline
+        ok = deadline is None or each is None or time.time() + 60 * SLACK * each <= deadline
+        if not ok:
+            refused.append(each)
+        return ok
 
     trials = studies.size["trials"]
     run_worker(study, recorded, trials, trials, storage=studies.storage, log=lambda _: None, may_start=fits)
     studies.report(algo, task, n_agents)
-    return algo
+    k = studies.trials_to_go(algo, task, n_agents)
+    if not k:
+        return "done"
+    if study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        why = "another worker's trials are still running"
+    elif refused:
+        why = "the time limit"
+    else:
+        why = "trials failed: run this again to retry them"
+    return f"{k} trial{'s' * (k != 1)} to go ({why})"
 
 
 def tuned_jobs(methods: list[str], seeds: list[int], budget: str, results: Path = RESULTS) -> list[tuple]:
@@ -301,10 +315,7 @@ def main(argv: list[str] | None = None) -> None:
         work = [cell for cell, k in to_go.items() if k]
         studied = [(cell, pool.submit(tune, *cell, args.budget, args.results, args.storage, deadline)) for cell in work]
         for cell, future in studied:
-            future.result()
-            k = studies.trials_to_go(*cell)
-            left = f"{k} trial{'s' * (k != 1)} to go (the time limit)" if k else "done"
-            print(f"study of {cell[0]}: {left}", flush=True)
+            print(f"study of {cell[0]}: {future.result()}", flush=True)
         for cell in cells:  # a study finished by another worker has its report too
             studies.report(*cell)
         jobs = tuned_jobs(args.methods, args.seeds, args.budget, args.results)

@@ -134,6 +134,24 @@ def test_the_plan_guesses_a_tuned_runs_minutes_from_its_studys_best_trial_before
     assert "≈ from the study's best trial, scaled by the agent-steps" in out
 
 
+def test_a_study_left_unfinished_says_why_another_workers_running_trial_or_the_time_limit(tmp_path):
+    import time
+
+    from optuna.trial import TrialState
+
+    studies = tuning.Studies("smoke", tmp_path)
+    study = studies.open("sac", "navigation", 3)
+    add_timed_trials(study, [(TrialState.COMPLETE, 10, 0.5)], "sac")
+    elsewhere = study.ask()  # the study's second trial, running on another host
+    elsewhere.set_user_attr("worker", "another-host:4242")
+    said = tuning.tune("sac", "navigation", 3, "smoke", tmp_path)
+    assert said == "1 trial to go (another worker's trials are still running)"
+    assert [t.state for t in study.trials[:2]] == [TrialState.COMPLETE, TrialState.RUNNING]  # its trial untouched
+    study.tell(elsewhere, state=TrialState.FAIL)  # that worker gave up: the study is a trial short again
+    said = tuning.tune("sac", "navigation", 3, "smoke", tmp_path, deadline=time.time() + 60 * 5)
+    assert said == "1 trial to go (the time limit)"  # 10 min a trial (a quarter spare) do not fit in 5
+
+
 def test_a_time_limit_starts_no_trial_or_tuned_run_that_would_not_fit_and_pauses_one_that_runs_long(
     tmp_path, capsys, monkeypatch
 ):
