@@ -6,20 +6,36 @@ counts up to its last checkpoint (what came after was lost and done again), the 
 names the CPU it ran on: runs resumed across sessions may change machines, and minutes from
 different CPUs do not compare. A checkpoint's time is the one its zip archive records for its
 members (SB3 writes them as it saves), so a run folder copied without its files' times keeps it.
+A BenchMARL run keeps its wall-clock in its checkpoints instead (:func:`benchmarl_pace`).
 """
 
 from __future__ import annotations
 
 import json
 import math
+import pickle
 import time
 import zipfile
 from pathlib import Path
 
+import torch
+
 from sb3_hgat.checkpoints import checkpoints_of
 from sb3_hgat.provenance import cpu_model
 
-__all__ = ["attempt_cpus", "cpu_model", "kept_seconds", "pace", "record_attempt", "written_wall_clock"]
+__all__ = [
+    "BENCHMARL_KEPT",
+    "attempt_cpus",
+    "benchmarl_checkpoints",
+    "benchmarl_pace",
+    "cpu_model",
+    "kept_seconds",
+    "pace",
+    "record_attempt",
+    "written_wall_clock",
+]
+
+BENCHMARL_KEPT = "sb3_hgat_evaluations"  # our part of a BenchMARL checkpoint (benchmarl_baselines.Evaluations)
 
 
 def record_attempt(out: Path) -> None:
@@ -79,3 +95,22 @@ def checkpoint_times(out: Path) -> list[float]:
 def to_last_checkpoints(starts: list[float], ends: list[float], saved: list[float]) -> float:
     """The seconds from each attempt's start to its last checkpoint before it ended."""
     return sum(max([t - start for t in saved if start < t < end], default=0.0) for start, end in zip(starts, ends))
+
+
+def benchmarl_checkpoints(out: Path) -> list[Path]:
+    """A BenchMARL run folder's checkpoints, newest first."""
+    found = out.glob("*/checkpoints/checkpoint_*.pt")
+    return sorted(found, key=lambda path: int(path.stem.removeprefix("checkpoint_")), reverse=True)
+
+
+def benchmarl_pace(out: Path) -> tuple[int, float] | None:
+    """A started BenchMARL run's frames at its newest checkpoint that loads and the seconds its
+    attempts kept to get there (written into it by ``Evaluations``); None for a run with none.
+    Read memory-mapped: only the few numbers are read of a checkpoint that holds the replay buffer."""
+    for checkpoint in benchmarl_checkpoints(out):
+        try:
+            kept = torch.load(checkpoint, map_location="cpu", mmap=True, weights_only=True)[BENCHMARL_KEPT]
+        except (RuntimeError, EOFError, pickle.UnpicklingError, KeyError):  # cut short by a kill mid-write
+            continue
+        return int(checkpoint.stem.removeprefix("checkpoint_")), float(kept["seconds"])
+    return None

@@ -57,6 +57,8 @@ try:
 except ImportError as error:  # an optional extra: the library never needs it
     raise ImportError(f'benchmarks.benchmarl_baselines needs BenchMARL ({error}): pip install -e ".[bench]"') from error
 
+from benchmarks.attempts import BENCHMARL_KEPT
+from benchmarks.attempts import benchmarl_checkpoints as checkpoints
 from benchmarks.paper import BENCHMARL_METHODS, RESULTS, as_written, cell_config
 from sb3_hgat.evaluation import evaluate
 from sb3_hgat.provenance import cpu_model, provenance
@@ -227,16 +229,10 @@ def checkpointed(config: Any, on_policy: bool) -> Any:
     return config
 
 
-def checkpoints(out: Path) -> list[Path]:
-    """A run folder's BenchMARL checkpoints, newest first."""
-    found = out.glob("*/checkpoints/checkpoint_*.pt")
-    return sorted(found, key=lambda path: int(path.stem.removeprefix("checkpoint_")), reverse=True)
-
-
 class Evaluations(Callback):
     """Our evaluation every ``eval_freq`` agent-steps on the evaluation games: the learning curve."""
 
-    KEY = "sb3_hgat_evaluations"  # its part of a BenchMARL checkpoint
+    KEY = BENCHMARL_KEPT  # its part of a BenchMARL checkpoint
 
     def __init__(self, env: Any, n_agents: int, eval_freq: int, episodes: int, history: list, label: str) -> None:
         super().__init__()
@@ -254,8 +250,11 @@ class Evaluations(Callback):
     def on_state_dict(self, state_dict: dict[str, Any]) -> None:
         buffers = {}
         if not self.experiment.on_policy:  # what the buffers hold (in the order written until the storage wraps)
-            # as plain tensors: BenchMARL loads checkpoints with torch.load's weights_only
-            buffers = {g: b.storage[: len(b)].to_dict() for g, b in self.experiment.replay_buffers.items() if len(b)}
+            # as plain tensors: BenchMARL loads checkpoints with torch.load's weights_only; cloned, since
+            # torch.save writes a view's whole storage (the buffer's million rows, filled or not)
+            buffers = {
+                g: b.storage[: len(b)].clone().to_dict() for g, b in self.experiment.replay_buffers.items() if len(b)
+            }
         state_dict[self.KEY] = {"history": list(self.history), "seconds": self.seconds(), "buffers": buffers}
 
     def on_load_state_dict(self, state_dict: dict[str, Any]) -> None:

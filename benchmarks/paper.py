@@ -44,7 +44,15 @@ from typing import Any
 import numpy as np
 import yaml
 
-from benchmarks.attempts import attempt_cpus, cpu_model, kept_seconds, pace, record_attempt, written_wall_clock
+from benchmarks.attempts import (
+    attempt_cpus,
+    benchmarl_pace,
+    cpu_model,
+    kept_seconds,
+    pace,
+    record_attempt,
+    written_wall_clock,
+)
 from benchmarks.stats import MIN_SUCCESSES_FOR_MEL, mean_std, mel_over_runs
 from sb3_hgat.provenance import has_provenance, provenance
 
@@ -207,13 +215,21 @@ PAUSABLE = (*PACED, "benchmarl")  # the kinds of cell that can stop on time at a
 
 
 def minutes_to_go(job: tuple, runs: Path) -> tuple[float, int, int] | None:
-    """A started run's minutes to go at the pace it kept (:func:`benchmarks.attempts.pace`), with
-    its agent-steps done and in all; None for a run not started (or of a kind that keeps no pace
-    here: a curriculum, BenchMARL's)."""
-    out = runs / "paper" / job[4] / job_name(job)
-    if job[5] not in PACED or (kept := pace(out)) is None:
-        return None
-    (steps, seconds), total = kept, int(yaml.safe_load((out / "hyperparams.yaml").read_text())["timesteps"])
+    """A started run's minutes to go at the pace it kept (:func:`benchmarks.attempts.pace`, for
+    BenchMARL's :func:`benchmarks.attempts.benchmarl_pace`), with its agent-steps done and in all;
+    None for a run not started (or of a kind that keeps no pace here: a curriculum)."""
+    algo, task, n_agents, seed, budget, kind = job
+    if kind == "benchmarl":
+        if (frames_kept := benchmarl_pace(runs / "benchmarl" / budget / job_name(job))) is None:
+            return None
+        # the cell's budget as benchmarl_baselines.run reads it (a BenchMARL method has no settings of ours)
+        (frames, seconds), total = frames_kept, cell_config("sac", task, n_agents, seed, budget)["timesteps"]
+        steps = frames * n_agents
+    else:
+        out = runs / "paper" / budget / job_name(job)
+        if kind not in PACED or (kept := pace(out)) is None:
+            return None
+        (steps, seconds), total = kept, int(yaml.safe_load((out / "hyperparams.yaml").read_text())["timesteps"])
     return seconds / steps * max(0, total - steps) / 60, steps, total
 
 

@@ -9,9 +9,11 @@ import torch
 pytest.importorskip("benchmarl", reason='BenchMARL is the optional [bench] extra: pip install -e ".[bench]"')
 
 from benchmarl.experiment.callback import Callback  # noqa: E402
+from tensordict import TensorDict  # noqa: E402
 from tensordict.nn import TensorDictModule  # noqa: E402
 
 from benchmarks import benchmarl_baselines as bench  # noqa: E402
+from benchmarks.paper import minutes_to_go  # noqa: E402
 from sb3_hgat.envs import make_vec_env  # noqa: E402
 from sb3_hgat.training import TrainingPaused  # noqa: E402
 
@@ -131,6 +133,9 @@ def test_a_killed_run_goes_on_from_its_last_checkpoint(algo, tmp_path):
     torn.write_bytes(saved.read_bytes()[:1000])  # a newer checkpoint the kill cut short
     filled = torch.load(saved, weights_only=False)[bench.Evaluations.KEY]["buffers"]
     assert {k: len(v["done"]) for k, v in filled.items()} == ({} if algo == "mappo" else {bench.GROUP: 100})
+    for group in filled.values():  # the filled rows only, not the buffer's million (torch.save writes a view's storage)
+        leaves = TensorDict(group).values(include_nested=True, leaves_only=True)
+        assert all(leaf.untyped_storage().nbytes() == leaf.numel() * leaf.element_size() for leaf in leaves)
     BufferAtStart.seen.clear()
     summary = bench.run(algo, "navigation", 3, 0, "smoke", results, runs, every_iteration, callbacks=[BufferAtStart()])
     if algo == "masac":  # the resumed run samples from what the first attempt collected
@@ -151,6 +156,8 @@ def test_a_run_past_its_stop_time_pauses_at_a_checkpoint_and_goes_on_from_it(tmp
     folder = runs / "benchmarl/smoke/" / bench.run_name("masac", "navigation", 3, 0)
     assert [c.name for c in bench.checkpoints(folder)] == ["checkpoint_100.pt"]  # not BenchMARL's every 500
     assert not (results / "paper_runs").exists()
+    to_go = minutes_to_go(("benchmarl_masac", "navigation", 3, 0, "smoke", "benchmarl"), runs)  # --plan's, grid's
+    assert to_go is not None and to_go[1:] == (300, 600) and to_go[0] > 0  # at the pace its checkpoint kept
     summary = bench.run("masac", "navigation", 3, 0, "smoke", results, runs, SMALL)
     assert summary["resumed_from_frames"] == 100 and summary["timesteps"] == 600
     assert [h["timesteps"] for h in summary["history"]] == [300, 600]
