@@ -211,7 +211,7 @@ FROM_LAPTOP = (
 
 
 PACED = ("train", "tuned")  # the kinds of cell that train one SB3 run, whose attempts keep a pace here
-PAUSABLE = (*PACED, "benchmarl")  # the kinds of cell that can stop on time at a checkpoint
+PAUSABLE = (*PACED, "benchmarl", "curriculum")  # the kinds of cell that can stop on time at a checkpoint
 
 
 def minutes_to_go(job: tuple, runs: Path) -> tuple[float, int, int] | None:
@@ -304,8 +304,8 @@ def run_cell(
     """One grid cell, in its own process with one torch thread: train, evaluate, write its JSON.
 
     A cell killed mid-way (a session's end) goes on from its last checkpoint, replay buffer
-    included, when the grid is started again. With ``stop_at`` (a ``time.time()``) a cell of one
-    run (not a curriculum) still training then stops at a checkpoint and raises
+    included, when the grid is started again. With ``stop_at`` (a ``time.time()``) a cell still
+    training then stops at a checkpoint (a curriculum's in the stage under way) and raises
     :class:`sb3_hgat.training.TrainingPaused`."""
     import torch
 
@@ -328,7 +328,8 @@ def run_cell(
     adopted_minutes, cpus = 0.0, attempt_cpus(out)
     if kind == "curriculum":  # Table 3: 5 then 10 agents, half the budget each
         stages = [dict(config, n_agents=n) for n in (CURRICULUM_FIRST, n_agents)]
-        report = curriculum(stages, config["timesteps"] // 2, out, None, progress_bar=False, compare=False, resume=True)
+        per_stage = config["timesteps"] // 2
+        report = curriculum(stages, per_stage, out, None, False, compare=False, resume=True, stop_at=stop_at)
         result: dict[str, Any] = {"curriculum": report}
         adopted = [json.loads(p.read_text()) for p in sorted(out.glob("stage-*/adopted.json"))]
         if adopted:

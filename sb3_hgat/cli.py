@@ -91,11 +91,8 @@ def cmd_train(args: argparse.Namespace) -> None:
         if warning:
             print(f"sb3-hgat train: note: {warning}", file=sys.stderr)
     progress_bar = not args.no_progress_bar
-    if args.time_limit is not None and args.time_limit <= 0:
-        raise ConfigError(f"--time-limit is in minutes and must be positive, got {args.time_limit}")
-    stop_at = None if args.time_limit is None else time.time() + 60 * args.time_limit
     _, result, summary = train_once(
-        config, out, progress_bar, verbose=args.verbose, resume=bool(args.resume), stop_at=stop_at
+        config, out, progress_bar, verbose=args.verbose, resume=bool(args.resume), stop_at=stop_time(args.time_limit)
     )
     print(
         f"{config['algo']} on {config['task']} with {config['n_agents']} agents, {summary['timesteps']} agent-steps "
@@ -103,6 +100,13 @@ def cmd_train(args: argparse.Namespace) -> None:
     )
     print(report(result))
     print(f"artefacts in {out}/")
+
+
+def stop_time(time_limit: float | None) -> float | None:
+    """When a command given ``--time-limit`` minutes stops at a checkpoint (a ``time.time()``)."""
+    if time_limit is not None and time_limit <= 0:
+        raise ConfigError(f"--time-limit is in minutes and must be positive, got {time_limit}")
+    return None if time_limit is None else time.time() + 60 * time_limit
 
 
 def cmd_evaluate(args: argparse.Namespace) -> None:
@@ -144,6 +148,7 @@ def cmd_curriculum(args: argparse.Namespace) -> None:
         compare=not args.no_compare,
         resume=args.resume,
         scratch=scratch,
+        stop_at=stop_time(args.time_limit),
     )
 
 
@@ -301,6 +306,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="go on with the curriculum under --out, given its other arguments again: finished stages (and the "
         "run from scratch) are kept, a killed one goes on from its last checkpoint",
     )
+    curriculum.add_argument(
+        "--time-limit",
+        type=float,
+        metavar="MINUTES",
+        help="stop after MINUTES at a checkpoint of the run under way, exit code 75, and go on with --resume",
+    )
     curriculum.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
     curriculum.add_argument(
         "--verbose", action="store_const", const=1, default=0, help="print SB3's training table too"
@@ -359,9 +370,9 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 130  # the shell's code for Ctrl-C
     except TrainingPaused as pause:
-        print(
-            f"sb3-hgat {args.command}: {pause}; to go on from its checkpoint: sb3-hgat train --resume {pause.out}",
-            file=sys.stderr,
-        )
+        where, again = ("", f"sb3-hgat train --resume {pause.out}")  # a curriculum: the stage under way
+        if args.command != "train":
+            where, again = f" in {pause.out}", "the same command with --resume"
+        print(f"sb3-hgat {args.command}: {pause}{where}; to go on from its checkpoint: {again}", file=sys.stderr)
         return 75  # EX_TEMPFAIL: try again (a batch script can requeue on it)
     return 0

@@ -85,14 +85,17 @@ def curriculum(
     compare: bool = True,
     resume: bool = False,
     scratch: dict[str, Any] | None = None,
+    stop_at: float | None = None,
 ) -> dict[str, Any]:
     """Train stage by stage over growing teams (``stages``: each stage's config, its team size
     included), the weights carried over (a stage ends at its budget or at ``threshold`` S%), then,
     with ``compare``, spend the whole budget from scratch on the last stage's config (or ``scratch``:
     the last team's without what only carried-over weights get).
     ``on_stage(name, result)`` hears each result. With ``resume``, finished runs (stages and the
-    run from scratch) are kept and a killed one goes on from its last checkpoint. Writes and
-    returns curriculum.json."""
+    run from scratch) are kept and a killed one goes on from its last checkpoint. With ``stop_at``
+    (a ``time.time()``) the run under way then stops at a checkpoint and raises
+    :class:`sb3_hgat.training.TrainingPaused`; resumed, the curriculum goes on from there. Writes
+    and returns curriculum.json."""
     if len(stages) < 2:
         raise ConfigError("a curriculum needs at least two team sizes, like 5,10")
     model, rows = None, []
@@ -108,8 +111,9 @@ def curriculum(
             if model is not None and not killed:
                 make_run_folder(folder)  # start.zip goes there
                 model = carry_over(model, make_envs(stage, seed=stage["seed"]), folder / START, stage)
+            start = None if killed else model
             model, result, summary = train_once(
-                stage, folder, progress_bar, None if killed else model, threshold, verbose, resume=killed
+                stage, folder, progress_bar, start, threshold, verbose, resume=killed, stop_at=stop_at
             )
             if on_stage:
                 on_stage(f"stage N={n}", result)
@@ -124,7 +128,9 @@ def curriculum(
             summary = json.loads((folder / "evaluation.json").read_text())
         else:
             killed = resume and has_checkpoints(folder)
-            _, result, summary = train_once(scratch_config, folder, progress_bar, verbose=verbose, resume=killed)
+            _, result, summary = train_once(
+                scratch_config, folder, progress_bar, verbose=verbose, resume=killed, stop_at=stop_at
+            )
             if on_stage:
                 on_stage(f"from scratch N={n}, same {scratch_config['timesteps']} agent-steps", result)
         report["scratch"] = {"n_agents": n, **{key: summary[key] for key in metrics}}

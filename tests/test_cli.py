@@ -207,6 +207,39 @@ def test_a_curriculum_killed_in_its_run_from_scratch_resumes_there_and_keeps_its
     assert json.loads((out / "curriculum.json").read_text()) == report
 
 
+def test_a_curriculum_given_a_time_limit_stops_at_a_checkpoint_and_resumes_to_an_unbroken_curriculums_runs(
+    tmp_path, tiny_yaml, monkeypatch, capsys
+):
+    from sb3_hgat.checkpoints import StopAt
+
+    calls = []
+
+    def clock() -> float:  # the limit: stage 4's step 30 (240 agent-steps), after stage 3's 100 steps
+        calls.append(None)
+        return time.time() + (3600 if len(calls) >= 100 + 30 else 0)
+
+    argv = ["curriculum", "--task", "line", "--stages", "3,4", "--timesteps-per-stage", "600", "--eval-freq", "200"]
+    argv += ["--eval-episodes", "2", "--hyperparams", tiny_yaml, "--no-progress-bar"]
+    out, unbroken = tmp_path / "paused", tmp_path / "unbroken"
+    assert main([*argv, "--out", str(unbroken)]) == 0
+    monkeypatch.setattr(StopAt, "clock", staticmethod(clock))
+    assert main([*argv, "--out", str(out), "--time-limit", "30"]) == 75
+    assert (
+        f"paused at 240 agent-steps (the time limit) in {out / 'stage-4'}; to go on from its checkpoint: "
+        "the same command with --resume" in capsys.readouterr().err
+    )
+    assert (out / "stage-3" / "evaluation.json").is_file() and not (out / "stage-4" / "evaluation.json").exists()
+    monkeypatch.undo()
+    assert main([*argv, "--out", str(out), "--resume"]) == 0
+    report, expected = (json.loads((folder / "curriculum.json").read_text()) for folder in (out, unbroken))
+    for kept, whole in zip(report["stages"], expected["stages"], strict=True):
+        assert kept["timesteps"] == whole["timesteps"]
+        assert [h["timesteps"] for h in kept["history"]] == [h["timesteps"] for h in whole["history"]]
+    assert report["scratch"]["n_agents"] == expected["scratch"]["n_agents"] == 4
+    assert main([*argv, "--out", str(out), "--time-limit", "0"]) == 2
+    assert "--time-limit is in minutes and must be positive, got 0.0" in capsys.readouterr().err
+
+
 def test_help_states_each_default_once(capsys):
     with pytest.raises(SystemExit):
         main(["train", "--help"])
