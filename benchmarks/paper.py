@@ -500,6 +500,19 @@ def machines(runs: list[dict]) -> str:
     return "on " + "; ".join(f"{cpu} ({n} run{'s' * (n != 1)})" for cpu, n in counts.most_common())
 
 
+def commits(runs: list[dict]) -> str:
+    """Which commits the runs ran on, with how many runs each (a run from a checkout with uncommitted
+    changes apart): ``git diff`` between two of them says what changed between their cells."""
+
+    def code(run: dict) -> str:
+        if not has_provenance(run):
+            return "not recorded (†)"
+        return run["provenance"]["commit"][:7] + (" with uncommitted changes" if run["provenance"].get("dirty") else "")
+
+    counts = Counter(map(code, runs))
+    return "; ".join(f"{commit} ({n} run{'s' * (n != 1)})" for commit, n in counts.most_common())
+
+
 def cell_runs(runs: dict[str, dict], algo: str, task: str, n: int, seeds: list[int]) -> list[dict]:
     """The finished runs of one cell (method, task, team size), in the order of ``seeds``: those
     that record their commit and settings where the cell has any, so that no cell mixes them
@@ -636,11 +649,18 @@ def table_markdown(
         *(TUNED_NOTE if any(m in TUNED_METHODS for m in methods) else []),
         f"Wall-clock: {sum(r['minutes'] for r in counted):.1f} min of runs in all ({len(counted)} runs, one torch"
         f" thread each), {machines(counted)}.",
+        f"Code: {commits(counted)}."
+        + (DIRTY_NOTE if any(r.get("provenance", {}).get("dirty") for r in counted) else ""),
         f"Command: `python -m benchmarks.paper --table {table} --budget {budget} --seeds {' '.join(map(str, seeds))}`.",
         "",
     ]
     return "\n".join(lines)
 
+
+DIRTY_NOTE = (  # provenance's dirty flag ignores the result files from 1af87fd on
+    " With uncommitted changes: the checkout differed from its commit; before 1af87fd the flag also"
+    " counted the result JSONs that the grid's workers write into it, so there it need not mean other code."
+)
 
 TUNED_NOTE = [
     "(tuned): the method's settings from the best trial of its Optuna study on the cell, every method's study the"

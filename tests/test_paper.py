@@ -325,6 +325,29 @@ def test_a_table_gives_each_rows_minutes_a_run_and_marks_a_cell_whose_runs_ran_o
     assert row["MAAC"] == "not run"
 
 
+def test_a_table_names_the_commits_its_runs_ran_on_with_how_many_each(tmp_path):
+    cells = tmp_path / "paper_runs" / "laptop"
+    cells.mkdir(parents=True)
+    recorded = provenance()
+    code = {  # two seeds on one commit, one on another from a changed checkout, one from before the record
+        "maac-navigation3-seed0": dict(recorded, commit="a" * 40, dirty=False),
+        "maac-navigation3-seed1": dict(recorded, commit="a" * 40, dirty=False),
+        "dgn-navigation3-seed0": dict(recorded, commit="b" * 40, dirty=True),
+        "dgn-navigation3-seed1": None,  # not shown beside a run of known code: not counted
+        "g2anet-navigation3-seed0": None,
+    }
+    for name, made_by in code.items():
+        run = {"success_rate": 0.5, "mel": 12.0, "mean_return": 1.0, "minutes": 10.0, "seed": int(name[-1])}
+        run |= {"history": []} | ({} if made_by is None else {"settings": {}, "provenance": made_by})
+        (cells / f"{name}.json").write_text(json.dumps(run))
+    main(["--table", "1", "--tasks", "navigation", "--seeds", "0", "1", "--aggregate-only", "--results", str(tmp_path)])
+    table = (tmp_path / "paper_table1.md").read_text()
+    line = next(line for line in table.splitlines() if line.startswith("Code: "))
+    expected = "Code: aaaaaaa (2 runs); bbbbbbb with uncommitted changes (1 run); not recorded (†) (1 run)."
+    assert line.startswith(expected)
+    assert "With uncommitted changes: the checkout differed from its commit" in line
+
+
 def test_the_plan_lists_the_runs_to_go_with_their_expected_minutes_and_runs_nothing(tmp_path, capsys):
     folder = tmp_path / "results" / "paper_runs" / "laptop"
     folder.mkdir(parents=True)
