@@ -509,8 +509,8 @@ def commits(runs: list[dict]) -> str:
             return "not recorded (†)"
         return run["provenance"]["commit"][:7] + (" with uncommitted changes" if run["provenance"].get("dirty") else "")
 
-    counts = Counter(map(code, runs))
-    return "; ".join(f"{commit} ({n} run{'s' * (n != 1)})" for commit, n in counts.most_common())
+    counts = sorted(Counter(map(code, runs)).items(), key=lambda kept: (-kept[1], kept[0]))  # most runs first
+    return "; ".join(f"{commit} ({n} run{'s' * (n != 1)})" for commit, n in counts)
 
 
 def cell_runs(runs: dict[str, dict], algo: str, task: str, n: int, seeds: list[int]) -> list[dict]:
