@@ -1,0 +1,178 @@
+"""Whether a table cell's runs on different commits trained the same: the cell run small on each.
+
+    python -m benchmarks.same_training                         # every laptop cell whose runs span commits
+    python -m benchmarks.same_training --cells maddpg-line5    # one cell (its commits, and today's)
+
+A cell's runs record their commit; a cell whose seeds ran on different commits is like for like
+only if the code between them trains the same. Each commit (and the checkout's own, ``HEAD``) is
+checked out in a temporary git worktree and runs the cell's method on the cell's task at the
+``smoke`` budget, seed 0, as ``benchmarks.paper`` runs a cell (``run_cell``, its own process, one
+torch thread). Two commits train the same where those runs' learning curves and final evaluations
+are equal, float for float (training here is deterministic on one CPU). A tuned cell runs its
+method with the shared settings (the code is what differs; its runs' recorded settings are
+compared beside). Writes ``benchmarks/results/same_training.md`` and ``.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from collections import defaultdict
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from benchmarks.paper import BENCHMARL_METHODS, RESULTS, method_and_cell, tuned_name
+from sb3_hgat.provenance import has_provenance, provenance
+
+ROOT = Path(__file__).resolve().parents[1]
+FINGERPRINT = ("timesteps", "success_rate", "mel", "mean_return", "history")  # what training decides
+RUN_CELL = (
+    "import json, pathlib, sys\n"
+    "from benchmarks.paper import run_cell\n"
+    "run_cell(tuple(json.loads(sys.argv[1])), pathlib.Path(sys.argv[2]), pathlib.Path(sys.argv[3]))\n"
+)
+
+
+def cell_commits(results: Path, budget: str = "laptop") -> dict[str, dict[str, list[int]]]:
+    """Each cell's commits (full hashes) with the seeds that ran on each, of the runs that record one."""
+    cells: dict[str, dict[str, list[int]]] = defaultdict(lambda: defaultdict(list))
+    for path in sorted((results / "paper_runs" / budget).glob("*.json")):
+        run = json.loads(path.read_text())
+        if has_provenance(run):
+            cells[re.sub(r"-seed\d+$", "", path.stem)][run["provenance"]["commit"]].append(run["seed"])
+    return {cell: dict(commits) for cell, commits in cells.items()}
+
+
+def cell_job(cell: str) -> tuple[str, str, int, int, str, str]:
+    """The smoke run that stands for ``cell`` (``maddpg-line5``, ``tuned_sac-navigation3``)."""
+    method, task_n = method_and_cell(cell + "-seed0")
+    task, n = re.fullmatch(r"([a-z]+)(\d+)", task_n).groups()  # type: ignore[union-attr]
+    base = method.removeprefix(tuned_name(""))  # a tuned cell: its method's code, at the shared settings
+    kind = "benchmarl" if base in BENCHMARL_METHODS else "train"
+    return (base, task, int(n), 0, "smoke", kind)
+
+
+def smoke_run(commit: str, job: tuple, scratch: Path) -> dict[str, Any]:
+    """``job`` run by the code of ``commit``, in a worktree of it under ``scratch``: its JSON."""
+    tree = scratch / commit
+    if not tree.exists():
+        git("worktree", "add", "--detach", str(tree), commit)
+        for package in ("envs", "tune"):  # the installed namespace maps these into sb3_hgat
+            if (tree / package).is_dir() and not (tree / "sb3_hgat" / package).exists():
+                (tree / "sb3_hgat" / package).symlink_to(Path("..") / package)
+    out = scratch / "out" / commit
+    env = dict(os.environ, PYTHONPATH=str(tree), OMP_NUM_THREADS="1")
+    argv = [sys.executable, "-c", RUN_CELL, json.dumps(job), str(out / "results"), str(out / "runs")]
+    done = subprocess.run(argv, cwd=tree, env=env, capture_output=True, text=True)
+    if done.returncode:
+        raise RuntimeError(f"{job} at {commit[:7]} failed:\n{done.stderr[-2000:]}")
+    name = f"{job[0]}-{job[1]}{job[2]}-seed{job[3]}"
+    run = json.loads((out / "results" / "paper_runs" / "smoke" / f"{name}.json").read_text())
+    if run["provenance"]["commit"] != commit:  # an installed copy of the package came before the worktree's
+        raise RuntimeError(f"{job} at {commit[:7]} ran the code of {run['provenance']['commit'][:7]}")
+    return run
+
+
+@contextmanager
+def scratch_worktrees() -> Iterator[Path]:
+    """A temporary folder for :func:`smoke_run`, whose worktrees go with it."""
+    with tempfile.TemporaryDirectory() as scratch:
+        try:
+            yield Path(scratch)
+        finally:
+            for tree in Path(scratch).iterdir():
+                if (tree / ".git").is_file():  # a worktree's: the link to the repository
+                    git("worktree", "remove", "--force", str(tree))
+            git("worktree", "prune")
+
+
+def git(*args: str) -> str:
+    return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=True).stdout.strip()
+
+
+def differences(runs: dict[str, dict[str, Any]]) -> list[str]:
+    """The fingerprint fields in which the commits' runs differ (NaN equal to NaN, as JSON has it)."""
+    first, *others = runs.values()
+    return [key for key in FINGERPRINT if any(json.dumps(r[key]) != json.dumps(first[key]) for r in others)]
+
+
+def settings_agree(results: Path, cell: str, budget: str = "laptop") -> bool:
+    """Whether the cell's runs that record their settings recorded the same ones, their seed aside."""
+    recorded = [json.loads(p.read_text()) for p in sorted((results / "paper_runs" / budget).glob(f"{cell}-seed*.json"))]
+    kept = {
+        json.dumps({k: v for k, v in r["settings"].items() if k != "seed"}, sort_keys=True)
+        for r in recorded
+        if has_provenance(r)
+    }
+    return len(kept) == 1
+
+
+def check(cells: dict[str, dict[str, list[int]]], results: Path) -> list[dict[str, Any]]:
+    head = git("rev-parse", "HEAD")
+    rows = []
+    with scratch_worktrees() as scratch:
+        for cell, commits in cells.items():
+            job = cell_job(cell)
+            runs = {c: smoke_run(c, job, scratch) for c in dict.fromkeys([*commits, head])}
+            differ = differences(runs)
+            rows.append(
+                {
+                    "cell": cell,
+                    "smoke_job": list(job),
+                    "seeds_by_commit": commits,
+                    "today": head,
+                    "same_training": not differ,
+                    "differs_in": differ,
+                    "settings_agree": settings_agree(results, cell),
+                    "smoke_return": {c[:7]: r["mean_return"] for c, r in runs.items()},
+                }
+            )
+            print(f"{cell}: {'the same' if not differ else 'differs in ' + ', '.join(differ)}", flush=True)
+    return rows
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    lines = [
+        "# Cells whose runs span commits: do those commits train the same?",
+        "",
+        "Each commit of a cell's runs, and today's, runs the cell's method on its task at the `smoke` budget",
+        "(seed 0) in a worktree of that commit; the same training means equal learning curves and final",
+        "evaluations, float for float (`python -m benchmarks.same_training`).",
+        "",
+        "| cell | seeds by commit | today | same training | the runs' settings agree |",
+        "|---|---|---|---|---|",
+    ]
+    for row in rows:
+        seeds = "; ".join(f"{c[:7]}: {', '.join(map(str, s))}" for c, s in row["seeds_by_commit"].items())
+        same = "yes" if row["same_training"] else "no: " + ", ".join(row["differs_in"])
+        lines.append(
+            f"| {row['cell']} | {seeds} | {row['today'][:7]} | {same} | {'yes' if row['settings_agree'] else 'no'} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--cells", nargs="+", help="cells by name, e.g. maddpg-line5 (default: those spanning commits)")
+    parser.add_argument("--results", type=Path, default=RESULTS)
+    args = parser.parse_args(argv)
+    found = cell_commits(args.results)
+    unknown = sorted(set(args.cells or []) - set(found))
+    if unknown:
+        parser.error(f"no laptop runs that record their commit for {', '.join(unknown)}; cells: {', '.join(found)}")
+    cells = {c: found[c] for c in args.cells} if args.cells else {c: k for c, k in found.items() if len(k) > 1}
+    rows = check(cells, args.results)
+    (args.results / "same_training.json").write_text(json.dumps({"cells": rows, "provenance": provenance()}, indent=2))
+    (args.results / "same_training.md").write_text(table(rows))
+    print(f"written: {args.results / 'same_training.md'}")
+
+
+if __name__ == "__main__":
+    main()
