@@ -169,7 +169,10 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(f"no laptop runs that record their commit for {', '.join(unknown)}; cells: {', '.join(found)}")
     cells = {c: found[c] for c in args.cells} if args.cells else {c: k for c, k in found.items() if len(k) > 1}
     rows = check(cells, args.results)
-    (args.results / "same_training.json").write_text(json.dumps({"cells": rows, "provenance": provenance()}, indent=2))
+    command = "python -m benchmarks.same_training" + (f" --cells {' '.join(args.cells)}" if args.cells else "")
+    record = {"command": command, "settings": {"budget": "smoke", "seed": 0, "fingerprint": list(FINGERPRINT)}}
+    record |= {"cells": rows, "provenance": provenance()}
+    (args.results / "same_training.json").write_text(json.dumps(record, indent=2))
     (args.results / "same_training.md").write_text(table(rows))
     print(f"written: {args.results / 'same_training.md'}")
 
