@@ -33,10 +33,15 @@ from sb3_hgat.provenance import has_provenance, provenance
 
 ROOT = Path(__file__).resolve().parents[1]
 FINGERPRINT = ("timesteps", "success_rate", "mel", "mean_return", "history")  # what training decides
-RUN_CELL = (
+RUN_CELL = (  # BenchMARL's runs went through their own runner before run_cell took them
     "import json, pathlib, sys\n"
-    "from benchmarks.paper import run_cell\n"
-    "run_cell(tuple(json.loads(sys.argv[1])), pathlib.Path(sys.argv[2]), pathlib.Path(sys.argv[3]))\n"
+    "job, results, runs = tuple(json.loads(sys.argv[1])), pathlib.Path(sys.argv[2]), pathlib.Path(sys.argv[3])\n"
+    "if job[5] == 'benchmarl':\n"
+    "    from benchmarks.benchmarl_baselines import run\n"
+    "    run(job[0].removeprefix('benchmarl_'), *job[1:5], results, runs)\n"
+    "else:\n"
+    "    from benchmarks.paper import run_cell\n"
+    "    run_cell(job, results, runs)\n"
 )
 
 
