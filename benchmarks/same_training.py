@@ -64,8 +64,13 @@ def cell_job(cell: str) -> tuple[str, str, int, int, str, str]:
     return (base, task, int(n), 0, "smoke", kind)
 
 
+class NotRunnable(RuntimeError):
+    """A commit's code that does not run with the packages installed here (its run JSONs say which it had)."""
+
+
 def smoke_run(commit: str, job: tuple, scratch: Path) -> dict[str, Any]:
-    """``job`` run by the code of ``commit``, in a worktree of it under ``scratch``: its JSON."""
+    """``job`` run by the code of ``commit``, in a worktree of it under ``scratch``: its JSON;
+    :class:`NotRunnable`, with the error's last line, where that code fails here."""
     tree = scratch / commit
     if not tree.exists():
         git("worktree", "add", "--detach", str(tree), commit)
@@ -77,7 +82,7 @@ def smoke_run(commit: str, job: tuple, scratch: Path) -> dict[str, Any]:
     argv = [sys.executable, "-c", RUN_CELL, json.dumps(job), str(out / "results"), str(out / "runs")]
     done = subprocess.run(argv, cwd=tree, env=env, capture_output=True, text=True)
     if done.returncode:
-        raise RuntimeError(f"{job} at {commit[:7]} failed:\n{done.stderr[-2000:]}")
+        raise NotRunnable((done.stderr.strip().splitlines() or ["no output"])[-1])
     name = f"{job[0]}-{job[1]}{job[2]}-seed{job[3]}"
     run = json.loads((out / "results" / "paper_runs" / "smoke" / f"{name}.json").read_text())
     if run["provenance"]["commit"] != commit:  # an installed copy of the package came before the worktree's
@@ -108,15 +113,33 @@ def differences(runs: dict[str, dict[str, Any]]) -> list[str]:
     return [key for key in FINGERPRINT if any(json.dumps(r[key]) != json.dumps(first[key]) for r in others)]
 
 
+def recorded_runs(results: Path, cell: str, budget: str = "laptop") -> list[dict[str, Any]]:
+    """The cell's runs that record their commit and settings."""
+    found = sorted((results / "paper_runs" / budget).glob(f"{cell}-seed*.json"))
+    return [run for path in found if has_provenance(run := json.loads(path.read_text()))]
+
+
+def learned(settings: Any) -> Any:
+    """Settings less what names the run rather than what it learns: its seed and run folder."""
+    if not isinstance(settings, dict):
+        return settings
+    return {k: learned(v) for k, v in settings.items() if k not in ("seed", "save_folder")}
+
+
 def settings_agree(results: Path, cell: str, budget: str = "laptop") -> bool:
-    """Whether the cell's runs that record their settings recorded the same ones, their seed aside."""
-    recorded = [json.loads(p.read_text()) for p in sorted((results / "paper_runs" / budget).glob(f"{cell}-seed*.json"))]
-    kept = {
-        json.dumps({k: v for k, v in r["settings"].items() if k != "seed"}, sort_keys=True)
-        for r in recorded
-        if has_provenance(r)
-    }
+    """Whether the cell's runs recorded the same settings, their seed and run folder aside."""
+    kept = {json.dumps(learned(r["settings"]), sort_keys=True) for r in recorded_runs(results, cell, budget)}
     return len(kept) == 1
+
+
+def versions_differ(results: Path, cell: str, budget: str = "laptop") -> dict[str, list[str]]:
+    """The packages whose versions differ between the cell's runs (the OS's kernel string aside),
+    with the versions; a smoke run here uses the versions installed today."""
+    seen: dict[str, set[str]] = defaultdict(set)
+    for run in recorded_runs(results, cell, budget):
+        for package, version in run["provenance"]["versions"].items():
+            seen[package].add(version)
+    return {package: sorted(v) for package, v in seen.items() if len(v) > 1 and package != "OS"}
 
 
 def check(cells: dict[str, dict[str, list[int]]], results: Path) -> list[dict[str, Any]]:
@@ -124,26 +147,35 @@ def check(cells: dict[str, dict[str, list[int]]], results: Path) -> list[dict[st
     rows = []
     with scratch_worktrees() as scratch:
         for cell, commits in cells.items():
-            job = cell_job(cell)
-            runs = {c: smoke_run(c, job, scratch) for c in dict.fromkeys([*commits, head])}
-            differ = differences(runs)
-            rows.append(
-                {
-                    "cell": cell,
-                    "smoke_job": list(job),
-                    "seeds_by_commit": commits,
-                    "today": head,
-                    "same_training": not differ,
-                    "differs_in": differ,
-                    "settings_agree": settings_agree(results, cell),
-                    "smoke_return": {c[:7]: r["mean_return"] for c, r in runs.items()},
-                }
-            )
-            print(f"{cell}: {'the same' if not differ else 'differs in ' + ', '.join(differ)}", flush=True)
+            job, runs, failed = cell_job(cell), {}, {}
+            for commit in dict.fromkeys([*commits, head]):
+                try:
+                    runs[commit] = smoke_run(commit, job, scratch)
+                except NotRunnable as error:
+                    failed[commit[:7]] = str(error)
+            differ = differences(runs) if len(runs) > 1 else []
+            row = {"cell": cell, "smoke_job": list(job), "seeds_by_commit": commits, "today": head}
+            row |= {"same_training": None if failed else not differ, "differs_in": differ, "not_run": failed}
+            row |= {"settings_agree": settings_agree(results, cell), "versions_differ": versions_differ(results, cell)}
+            row["smoke_return"] = {c[:7]: r["mean_return"] for c, r in runs.items()}
+            rows.append(row)
+            print(f"{cell}: {verdict(row)}", flush=True)
     return rows
 
 
-def table(rows: list[dict[str, Any]]) -> str:
+def versions_text(versions: dict[str, list[str]]) -> str:
+    return "; ".join(f"{package} {' / '.join(seen)}" for package, seen in versions.items())
+
+
+def verdict(row: dict[str, Any]) -> str:
+    if row["differs_in"]:
+        return "no: differs in " + ", ".join(row["differs_in"])
+    if row["not_run"]:
+        return "not known: " + "; ".join(f"{c} does not run here ({why})" for c, why in row["not_run"].items())
+    return "yes"
+
+
+def table(rows: list[dict[str, Any]], mixed: dict[str, dict[str, list[str]]]) -> str:
     lines = [
         "# Cells whose runs span commits: do those commits train the same?",
         "",
@@ -151,16 +183,20 @@ def table(rows: list[dict[str, Any]]) -> str:
         "(seed 0) in a worktree of that commit; the same training means equal learning curves and final",
         "evaluations, float for float (`python -m benchmarks.same_training`).",
         "",
-        "| cell | seeds by commit | today | same training | the runs' settings agree |",
-        "|---|---|---|---|---|",
+        "The smoke runs use the packages installed here; the last column gives the packages whose recorded",
+        "versions differ between the cell's runs.",
+        "",
+        "| cell | seeds by commit | today | same training | the runs' settings agree | package versions that differ |",
+        "|---|---|---|---|---|---|",
     ]
     for row in rows:
         seeds = "; ".join(f"{c[:7]}: {', '.join(map(str, s))}" for c, s in row["seeds_by_commit"].items())
-        same = "yes" if row["same_training"] else "no: " + ", ".join(row["differs_in"])
-        lines.append(
-            f"| {row['cell']} | {seeds} | {row['today'][:7]} | {same} | {'yes' if row['settings_agree'] else 'no'} |"
-        )
-    return "\n".join(lines) + "\n"
+        versions = versions_text(row["versions_differ"]) or "none"
+        settings = "yes" if row["settings_agree"] else "no"
+        lines.append(f"| {row['cell']} | {seeds} | {row['today'][:7]} | {verdict(row)} | {settings} | {versions} |")
+    lines += ["", "## Cells whose runs ran on different package versions", ""]
+    lines += [f"- {cell}: {versions_text(kept)}" for cell, kept in mixed.items()]
+    return "\n".join(lines + ([] if mixed else ["none"])) + "\n"
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -174,11 +210,12 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(f"no laptop runs that record their commit for {', '.join(unknown)}; cells: {', '.join(found)}")
     cells = {c: found[c] for c in args.cells} if args.cells else {c: k for c, k in found.items() if len(k) > 1}
     rows = check(cells, args.results)
+    mixed = {c: v for c in found if (v := versions_differ(args.results, c))}
     command = "python -m benchmarks.same_training" + (f" --cells {' '.join(args.cells)}" if args.cells else "")
     record = {"command": command, "settings": {"budget": "smoke", "seed": 0, "fingerprint": list(FINGERPRINT)}}
-    record |= {"cells": rows, "provenance": provenance()}
+    record |= {"cells": rows, "versions_differ": mixed, "provenance": provenance()}
     (args.results / "same_training.json").write_text(json.dumps(record, indent=2))
-    (args.results / "same_training.md").write_text(table(rows))
+    (args.results / "same_training.md").write_text(table(rows, mixed))
     print(f"written: {args.results / 'same_training.md'}")
 
 

@@ -13,12 +13,21 @@ def test_a_cells_runs_are_grouped_by_commit_with_their_seeds_and_runs_of_unknown
     folder.mkdir(parents=True)
     made_by = {0: "a" * 40, 1: "b" * 40, 2: None}
     for seed, commit in made_by.items():
-        run = {"seed": seed} | ({} if commit is None else {"settings": {"seed": seed}, "provenance": provenance()})
+        settings = {"seed": seed, "benchmarl": {"save_folder": f"runs/seed{seed}", "lr": 1e-3}}
+        run = {"seed": seed} | ({} if commit is None else {"settings": settings, "provenance": provenance()})
         if commit is not None:
             run["provenance"]["commit"] = commit
         (folder / f"maac-line5-seed{seed}.json").write_text(json.dumps(run))
     assert same_training.cell_commits(tmp_path) == {"maac-line5": {"a" * 40: [0], "b" * 40: [1]}}
-    assert same_training.settings_agree(tmp_path, "maac-line5")  # the seed aside
+    assert same_training.settings_agree(tmp_path, "maac-line5")  # the seed and the run's folder aside
+    assert same_training.versions_differ(tmp_path, "maac-line5") == {}
+    seed1 = json.loads((folder / "maac-line5-seed1.json").read_text())
+    seed1["settings"]["benchmarl"]["lr"] = 3e-4
+    seed1["provenance"]["versions"] |= {"mpe2": "0.9", "OS": "another kernel"}
+    (folder / "maac-line5-seed1.json").write_text(json.dumps(seed1))
+    assert not same_training.settings_agree(tmp_path, "maac-line5")
+    today = provenance()["versions"]["mpe2"]
+    assert same_training.versions_differ(tmp_path, "maac-line5") == {"mpe2": sorted(["0.9", today])}  # the OS aside
 
 
 def test_a_tuned_or_benchmarl_cell_stands_for_its_methods_code_run_small():
