@@ -513,6 +513,26 @@ def commits(runs: list[dict]) -> str:
     return "; ".join(f"{commit} ({n} run{'s' * (n != 1)})" for commit, n in counts)
 
 
+def package_versions(runs: list[dict]) -> str:
+    """The packages whose versions differ between the runs that record them, with how many runs
+    each (the OS's kernel string aside): a cell is like for like in its packages only where they agree."""
+    seen: dict[str, Counter] = {}
+    for run in filter(has_provenance, runs):
+        for package, version in run["provenance"]["versions"].items():
+            seen.setdefault(package, Counter())[version] += 1
+    differ = {package: kept for package, kept in seen.items() if len(kept) > 1 and package != "OS"}
+    if not differ:
+        return "Packages: the same versions in every run that records them."
+    listed = "; ".join(
+        f"{package} " + " / ".join(f"{version} ({n} run{'s' * (n != 1)})" for version, n in kept.most_common())
+        for package, kept in differ.items()
+    )
+    return (
+        f"Packages whose versions differ between the runs: {listed}"
+        " (the cells whose own runs differ: `benchmarks/results/same_training.md`)."
+    )
+
+
 def cell_runs(runs: dict[str, dict], algo: str, task: str, n: int, seeds: list[int]) -> list[dict]:
     """The finished runs of one cell (method, task, team size), in the order of ``seeds``: those
     that record their commit and settings where the cell has any, so that no cell mixes them
@@ -651,6 +671,7 @@ def table_markdown(
         f" thread each), {machines(counted)}.",
         f"Code: {commits(counted)}."
         + (DIRTY_NOTE if any(r.get("provenance", {}).get("dirty") for r in counted) else ""),
+        package_versions(counted),
         f"Command: `python -m benchmarks.paper --table {table} --budget {budget} --seeds {' '.join(map(str, seeds))}`.",
         "",
     ]

@@ -329,10 +329,11 @@ def test_a_table_names_the_commits_its_runs_ran_on_with_how_many_each(tmp_path):
     cells = tmp_path / "paper_runs" / "laptop"
     cells.mkdir(parents=True)
     recorded = provenance()
+    older_mpe2 = recorded["versions"] | {"mpe2": "0"}
     code = {  # two seeds on one commit, one on another from a changed checkout, one from before the record
         "maac-navigation3-seed0": dict(recorded, commit="a" * 40, dirty=False),
         "maac-navigation3-seed1": dict(recorded, commit="a" * 40, dirty=False),
-        "dgn-navigation3-seed0": dict(recorded, commit="b" * 40, dirty=True),
+        "dgn-navigation3-seed0": dict(recorded, commit="b" * 40, dirty=True, versions=older_mpe2),
         "dgn-navigation3-seed1": None,  # not shown beside a run of known code: not counted
         "g2anet-navigation3-seed0": None,
     }
@@ -346,6 +347,9 @@ def test_a_table_names_the_commits_its_runs_ran_on_with_how_many_each(tmp_path):
     expected = "Code: aaaaaaa (2 runs); bbbbbbb with uncommitted changes (1 run); not recorded (†) (1 run)."
     assert line.startswith(expected)
     assert "With uncommitted changes: the checkout differed from its commit" in line
+    packages = next(line for line in table.splitlines() if line.startswith("Packages"))
+    today = recorded["versions"]["mpe2"]
+    assert packages.startswith(f"Packages whose versions differ between the runs: mpe2 {today} (2 runs) / 0 (1 run) (")
 
 
 def test_the_plan_lists_the_runs_to_go_with_their_expected_minutes_and_runs_nothing(tmp_path, capsys):
