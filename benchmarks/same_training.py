@@ -45,22 +45,31 @@ RUN_CELL = (  # BenchMARL's runs went through their own runner before run_cell t
 )
 
 
-def cell_commits(results: Path, budget: str = "laptop") -> dict[str, dict[str, list[int]]]:
-    """Each cell's commits (full hashes) with the seeds that ran on each, of the runs that record one."""
-    cells: dict[str, dict[str, list[int]]] = defaultdict(lambda: defaultdict(list))
+def recorded_runs(results: Path, budget: str = "laptop") -> dict[str, list[dict[str, Any]]]:
+    """Each cell's runs that record their commit and settings (a cell: a run's name less its seed,
+    ``maddpg-line5``, ``hgatsac-line10-curriculum``)."""
+    cells: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for path in sorted((results / "paper_runs" / budget).glob("*.json")):
-        run = json.loads(path.read_text())
-        if has_provenance(run):
-            cells[re.sub(r"-seed\d+$", "", path.stem)][run["provenance"]["commit"]].append(run["seed"])
-    return {cell: dict(commits) for cell, commits in cells.items()}
+        if has_provenance(run := json.loads(path.read_text())):
+            cells[re.sub(r"-seed\d+", "", path.stem)].append(run)
+    return dict(cells)
+
+
+def commits_of(runs: list[dict[str, Any]]) -> dict[str, list[int]]:
+    """A cell's commits (full hashes) with the seeds that ran on each."""
+    commits: dict[str, list[int]] = {}
+    for run in runs:
+        commits.setdefault(run["provenance"]["commit"], []).append(run["seed"])
+    return commits
 
 
 def cell_job(cell: str) -> tuple[str, str, int, int, str, str]:
     """The smoke run that stands for ``cell`` (``maddpg-line5``, ``tuned_sac-navigation3``)."""
-    method, task_n = method_and_cell(cell + "-seed0")
+    curriculum = cell.endswith("-curriculum")
+    method, task_n = method_and_cell(cell.removesuffix("-curriculum") + "-seed0")
     task, n = re.fullmatch(r"([a-z]+)(\d+)", task_n).groups()  # type: ignore[union-attr]
     base = method.removeprefix(tuned_name(""))  # a tuned cell: its method's code, at the shared settings
-    kind = "benchmarl" if base in BENCHMARL_METHODS else "train"
+    kind = "curriculum" if curriculum else "benchmarl" if base in BENCHMARL_METHODS else "train"
     return (base, task, int(n), 0, "smoke", kind)
 
 
@@ -83,7 +92,7 @@ def smoke_run(commit: str, job: tuple, scratch: Path) -> dict[str, Any]:
     done = subprocess.run(argv, cwd=tree, env=env, capture_output=True, text=True)
     if done.returncode:
         raise NotRunnable((done.stderr.strip().splitlines() or ["no output"])[-1])
-    name = f"{job[0]}-{job[1]}{job[2]}-seed{job[3]}"
+    name = f"{job[0]}-{job[1]}{job[2]}-seed{job[3]}" + ("-curriculum" if job[5] == "curriculum" else "")
     run = json.loads((out / "results" / "paper_runs" / "smoke" / f"{name}.json").read_text())
     if run["provenance"]["commit"] != commit:  # an installed copy of the package came before the worktree's
         raise RuntimeError(f"{job} at {commit[:7]} ran the code of {run['provenance']['commit'][:7]}")
@@ -113,12 +122,6 @@ def differences(runs: dict[str, dict[str, Any]]) -> list[str]:
     return [key for key in FINGERPRINT if any(json.dumps(r[key]) != json.dumps(first[key]) for r in others)]
 
 
-def recorded_runs(results: Path, cell: str, budget: str = "laptop") -> list[dict[str, Any]]:
-    """The cell's runs that record their commit and settings."""
-    found = sorted((results / "paper_runs" / budget).glob(f"{cell}-seed*.json"))
-    return [run for path in found if has_provenance(run := json.loads(path.read_text()))]
-
-
 def learned(settings: Any) -> Any:
     """Settings less what names the run rather than what it learns: its seed and run folder."""
     if not isinstance(settings, dict):
@@ -126,28 +129,29 @@ def learned(settings: Any) -> Any:
     return {k: learned(v) for k, v in settings.items() if k not in ("seed", "save_folder")}
 
 
-def settings_agree(results: Path, cell: str, budget: str = "laptop") -> bool:
-    """Whether the cell's runs recorded the same settings, their seed and run folder aside."""
-    kept = {json.dumps(learned(r["settings"]), sort_keys=True) for r in recorded_runs(results, cell, budget)}
+def settings_agree(runs: list[dict[str, Any]]) -> bool:
+    """Whether a cell's runs recorded the same settings, their seed and run folder aside."""
+    kept = {json.dumps(learned(r["settings"]), sort_keys=True) for r in runs}
     return len(kept) == 1
 
 
-def versions_differ(results: Path, cell: str, budget: str = "laptop") -> dict[str, list[str]]:
-    """The packages whose versions differ between the cell's runs (the OS's kernel string aside),
+def versions_differ(runs: list[dict[str, Any]]) -> dict[str, list[str]]:
+    """The packages whose versions differ between a cell's runs (the OS's kernel string aside),
     with the versions; a smoke run here uses the versions installed today."""
     seen: dict[str, set[str]] = defaultdict(set)
-    for run in recorded_runs(results, cell, budget):
+    for run in runs:
         for package, version in run["provenance"]["versions"].items():
             seen[package].add(version)
     return {package: sorted(v) for package, v in seen.items() if len(v) > 1 and package != "OS"}
 
 
-def check(cells: dict[str, dict[str, list[int]]], results: Path) -> list[dict[str, Any]]:
+def check(cells: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
+    """Each cell (its recorded runs) run small on each of its runs' commits and today's, compared."""
     head = git("rev-parse", "HEAD")
     rows = []
     with scratch_worktrees() as scratch:
-        for cell, commits in cells.items():
-            job, runs, failed = cell_job(cell), {}, {}
+        for cell, recorded in cells.items():
+            job, runs, failed, commits = cell_job(cell), {}, {}, commits_of(recorded)
             for commit in dict.fromkeys([*commits, head]):
                 try:
                     runs[commit] = smoke_run(commit, job, scratch)
@@ -156,7 +160,7 @@ def check(cells: dict[str, dict[str, list[int]]], results: Path) -> list[dict[st
             differ = differences(runs) if len(runs) > 1 else []
             row = {"cell": cell, "smoke_job": list(job), "seeds_by_commit": commits, "today": head}
             row |= {"same_training": None if failed else not differ, "differs_in": differ, "not_run": failed}
-            row |= {"settings_agree": settings_agree(results, cell), "versions_differ": versions_differ(results, cell)}
+            row |= {"settings_agree": settings_agree(recorded), "versions_differ": versions_differ(recorded)}
             row["smoke_return"] = {c[:7]: r["mean_return"] for c, r in runs.items()}
             rows.append(row)
             print(f"{cell}: {verdict(row)}", flush=True)
@@ -204,13 +208,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--cells", nargs="+", help="cells by name, e.g. maddpg-line5 (default: those spanning commits)")
     parser.add_argument("--results", type=Path, default=RESULTS)
     args = parser.parse_args(argv)
-    found = cell_commits(args.results)
+    found = recorded_runs(args.results)
     unknown = sorted(set(args.cells or []) - set(found))
     if unknown:
         parser.error(f"no laptop runs that record their commit for {', '.join(unknown)}; cells: {', '.join(found)}")
-    cells = {c: found[c] for c in args.cells} if args.cells else {c: k for c, k in found.items() if len(k) > 1}
-    rows = check(cells, args.results)
-    mixed = {c: v for c in found if (v := versions_differ(args.results, c))}
+    spanning = {c: runs for c, runs in found.items() if len(commits_of(runs)) > 1}
+    rows = check({c: found[c] for c in args.cells} if args.cells else spanning)
+    mixed = {c: v for c, runs in found.items() if (v := versions_differ(runs))}
     command = "python -m benchmarks.same_training" + (f" --cells {' '.join(args.cells)}" if args.cells else "")
     record = {"command": command, "settings": {"budget": "smoke", "seed": 0, "fingerprint": list(FINGERPRINT)}}
     record |= {"cells": rows, "versions_differ": mixed, "provenance": provenance()}

@@ -18,16 +18,19 @@ def test_a_cells_runs_are_grouped_by_commit_with_their_seeds_and_runs_of_unknown
         if commit is not None:
             run["provenance"]["commit"] = commit
         (folder / f"maac-line5-seed{seed}.json").write_text(json.dumps(run))
-    assert same_training.cell_commits(tmp_path) == {"maac-line5": {"a" * 40: [0], "b" * 40: [1]}}
-    assert same_training.settings_agree(tmp_path, "maac-line5")  # the seed and the run's folder aside
-    assert same_training.versions_differ(tmp_path, "maac-line5") == {}
+    cells = same_training.recorded_runs(tmp_path)
+    assert list(cells) == ["maac-line5"]
+    assert same_training.commits_of(cells["maac-line5"]) == {"a" * 40: [0], "b" * 40: [1]}
+    assert same_training.settings_agree(cells["maac-line5"])  # the seed and the run's folder aside
+    assert same_training.versions_differ(cells["maac-line5"]) == {}
     seed1 = json.loads((folder / "maac-line5-seed1.json").read_text())
     seed1["settings"]["benchmarl"]["lr"] = 3e-4
     seed1["provenance"]["versions"] |= {"mpe2": "0.9", "OS": "another kernel"}
     (folder / "maac-line5-seed1.json").write_text(json.dumps(seed1))
-    assert not same_training.settings_agree(tmp_path, "maac-line5")
+    cells = same_training.recorded_runs(tmp_path)
+    assert not same_training.settings_agree(cells["maac-line5"])
     today = provenance()["versions"]["mpe2"]
-    assert same_training.versions_differ(tmp_path, "maac-line5") == {"mpe2": sorted(["0.9", today])}  # the OS aside
+    assert same_training.versions_differ(cells["maac-line5"]) == {"mpe2": sorted(["0.9", today])}  # the OS aside
 
 
 def test_a_tuned_or_benchmarl_cell_stands_for_its_methods_code_run_small():
@@ -35,6 +38,8 @@ def test_a_tuned_or_benchmarl_cell_stands_for_its_methods_code_run_small():
     masac = ("benchmarl_masac", "pursuit", 4, 0, "smoke", "benchmarl")
     assert same_training.cell_job("benchmarl_masac-pursuit4") == masac
     assert same_training.cell_job("dgn-navigation15") == ("dgn", "navigation", 15, 0, "smoke", "train")
+    curriculum = ("hgatsac", "line", 10, 0, "smoke", "curriculum")
+    assert same_training.cell_job("hgatsac-line10-curriculum") == curriculum
 
 
 @pytest.mark.slow
