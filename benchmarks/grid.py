@@ -64,6 +64,7 @@ from benchmarks.paper import (
     job_name,
     minutes_to_go,
     run_cell,
+    run_folder,
     runs_to_go,
 )
 from sb3_hgat.provenance import cpu_model
@@ -93,6 +94,27 @@ def submit(study: optuna.Study, jobs: list[tuple], results: Path = RESULTS) -> l
     for job in new:
         study.enqueue_trial({}, user_attrs={"job": list(job), "name": job_name(job)})
     return new
+
+
+def submit_again(study: optuna.Study, jobs: list[tuple], labels: list[str], runs: Path) -> list[tuple]:
+    """Queue the runs named ``budget/name`` again although finished (a run of other code or packages
+    to replace), each with its run folder under ``runs`` set aside (``<name>.replaced-<time>``) so
+    that it starts over instead of resuming the finished run; its JSON is replaced when it ends. A
+    name that is not a run of ``jobs`` is an error; one waiting or running already is left as it is."""
+    by_label = {f"{job[4]}/{job_name(job)}": job for job in jobs}
+    unknown = [name for name in labels if name not in by_label]
+    if unknown:
+        example = next(iter(by_label), "laptop/maac-navigation3-seed0")
+        raise ValueError(f"not runs of the grid given: {', '.join(unknown)} (as budget/name, e.g. {example})")
+    taken = set(jobs_in(study, (TrialState.WAITING, TrialState.RUNNING)))
+    again = [by_label[name] for name in dict.fromkeys(labels) if by_label[name] not in taken]
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    for job in again:
+        folder = run_folder(job, runs)
+        if folder.exists():
+            folder.rename(folder.with_name(f"{folder.name}.replaced-{stamp}"))
+        study.enqueue_trial({}, user_attrs={"job": list(job), "name": job_name(job)})
+    return again
 
 
 def requeue_dead_workers_runs(study: optuna.Study, storage: BaseStorage) -> list[str]:
@@ -313,7 +335,11 @@ def status(study: optuna.Study, runs: Path | None = None) -> str:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("command", choices=["submit", "work", "collect", "status", "withdraw"])
-    parser.add_argument("names", nargs="*", help="withdraw: the waiting runs to take out, as budget/name")
+    parser.add_argument(
+        "names",
+        nargs="*",
+        help="withdraw: the waiting runs to take out; submit --again: the finished runs to run again (as budget/name)",
+    )
     parser.add_argument("--storage", required=True, help="a journal file (*.log) or a postgresql:// URL")
     parser.add_argument("--study-name", default="paper-grid")
     parser.add_argument("--table", type=int, choices=[1, 2, 3], default=1)
@@ -323,6 +349,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--tasks", nargs="+", help="columns, as benchmarks.paper takes them; default: all")
     parser.add_argument(
         "--tuned", action="store_true", help="submit the tuned cells of the methods whose study has finished"
+    )
+    parser.add_argument(
+        "--again",
+        action="store_true",
+        help="submit: queue the named runs of the grid again although finished, their run folders set aside",
     )
     parser.add_argument(
         "--time-limit",
@@ -361,8 +392,13 @@ def main(argv: list[str] | None = None) -> None:
             jobs = tuned_jobs(args.methods, args.seeds, args.budget, args.results)
         else:
             jobs = grid(args.table, args.methods, args.seeds, args.budget, args.tasks)
-        new = submit(study, jobs, args.results)
-        print(f"queued {len(new)} runs: {', '.join(map(job_name, new)) or 'none'}")
+        if args.again and not args.names:
+            parser.error("--again needs the finished runs to queue again, as budget/name")
+        try:
+            new = submit_again(study, jobs, args.names, args.runs) if args.again else submit(study, jobs, args.results)
+        except ValueError as error:
+            parser.error(str(error))
+        print(f"queued {len(new)} runs{' again' * args.again}: {', '.join(map(job_name, new)) or 'none'}")
     elif args.command == "status":
         print(status(study, args.runs))
     elif args.command == "withdraw":

@@ -214,19 +214,24 @@ PACED = ("train", "tuned")  # the kinds of cell that train one SB3 run, whose at
 PAUSABLE = (*PACED, "benchmarl", "curriculum")  # the kinds of cell that can stop on time at a checkpoint
 
 
+def run_folder(job: tuple, runs: Path) -> Path:
+    """Where ``job``'s run keeps its checkpoints under ``runs`` (BenchMARL's runner keeps its own)."""
+    return runs / ("benchmarl" if job[5] == "benchmarl" else "paper") / job[4] / job_name(job)
+
+
 def minutes_to_go(job: tuple, runs: Path) -> tuple[float, int, int] | None:
     """A started run's minutes to go at the pace it kept (:func:`benchmarks.attempts.pace`, for
     BenchMARL's :func:`benchmarks.attempts.benchmarl_pace`), with its agent-steps done and in all;
     None for a run not started (or of a kind that keeps no pace here: a curriculum)."""
     algo, task, n_agents, seed, budget, kind = job
     if kind == "benchmarl":
-        if (frames_kept := benchmarl_pace(runs / "benchmarl" / budget / job_name(job))) is None:
+        if (frames_kept := benchmarl_pace(run_folder(job, runs))) is None:
             return None
         # the cell's budget as benchmarl_baselines.run reads it (a BenchMARL method has no settings of ours)
         (frames, seconds), total = frames_kept, cell_config("sac", task, n_agents, seed, budget)["timesteps"]
         steps = frames * n_agents
     else:
-        out = runs / "paper" / budget / job_name(job)
+        out = run_folder(job, runs)
         if kind not in PACED or (kept := pace(out)) is None:
             return None
         (steps, seconds), total = kept, int(yaml.safe_load((out / "hyperparams.yaml").read_text())["timesteps"])
@@ -319,7 +324,7 @@ def run_cell(
 
         run(algo.removeprefix("benchmarl_"), task, n_agents, seed, budget, results, runs, stop_at=stop_at)
         return name
-    out = runs / "paper" / budget / name
+    out = run_folder(job, runs)
     record_attempt(out)
     config = cell_config(algo, task, n_agents, seed, budget)
     if kind == "tuned":

@@ -162,6 +162,36 @@ def test_withdraw_takes_a_waiting_run_out_of_the_queue_and_refuses_a_name_that_w
     assert "queued 1 runs: sac-navigation3-seed0" in capsys.readouterr().out  # submitted again, it waits again
 
 
+def test_submit_again_queues_a_finished_run_to_start_over_and_refuses_a_name_not_in_the_grid(tmp_path, capsys):
+    storage, results, runs = str(tmp_path / "g.log"), tmp_path / "results", tmp_path / "runs"
+    argv = ["--storage", storage, "--budget", "smoke", "--methods", "sac", "--tasks", "navigation3", "--seeds", "0"]
+    argv += ["--results", str(results), "--runs", str(runs)]
+    main(["submit", *argv])
+    main(["work", *argv])
+    finished = json.loads((results / "paper_runs/smoke/sac-navigation3-seed0.json").read_text())
+    old_folder = runs / "paper" / "smoke" / "sac-navigation3-seed0"
+    assert (old_folder / "evaluation.json").is_file()
+    capsys.readouterr()
+    main(["submit", *argv])
+    assert "queued 0 runs: none" in capsys.readouterr().out  # finished: not queued without --again
+    main(["submit", *argv, "--again", "smoke/sac-navigation3-seed0"])
+    main(["submit", *argv, "--again", "smoke/sac-navigation3-seed0"])  # waiting already: left as it is
+    out = capsys.readouterr().out
+    assert "queued 1 runs again: sac-navigation3-seed0" in out and "queued 0 runs again: none" in out
+    (set_aside,) = (runs / "paper" / "smoke").glob("sac-navigation3-seed0.replaced-*")
+    assert (set_aside / "evaluation.json").is_file() and not old_folder.exists()  # kept, out of the way
+    main(["work", *argv])
+    again = json.loads((results / "paper_runs/smoke/sac-navigation3-seed0.json").read_text())
+    assert again["history"] == finished["history"] and again["timesteps"] == 600  # trained again from the start
+    assert len((old_folder / "attempts.jsonl").read_text().splitlines()) == 1  # a new folder: one attempt
+    for wrong in (["--again"], ["--again", "smoke/sac-navigation3-seed7"]):
+        with pytest.raises(SystemExit):
+            main(["submit", *argv, *wrong])
+    err = capsys.readouterr().err
+    assert "--again needs the finished runs to queue again, as budget/name" in err
+    assert "not runs of the grid given: smoke/sac-navigation3-seed7 (as budget/name, e.g. smoke/sac-" in err
+
+
 def test_withdraw_leaves_a_run_that_a_worker_claims_meanwhile_running(tmp_path):
     from benchmarks.grid import grid_storage, open_grid, take_run, withdraw
 
