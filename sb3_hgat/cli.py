@@ -370,8 +370,8 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 130  # the shell's code for Ctrl-C
     except TrainingPaused as pause:
-        where, again = ("", f"sb3-hgat train --resume {pause.out}")  # a curriculum: the stage under way
-        if args.command != "train":
+        where, again = ("", f"sb3-hgat train --resume {pause.out}")
+        if args.command != "train":  # a curriculum: its stage under way paused
             where, again = f" in {pause.out}", "the same command with --resume"
         print(f"sb3-hgat {args.command}: {pause}{where}; to go on from its checkpoint: {again}", file=sys.stderr)
         return 75  # EX_TEMPFAIL: try again (a batch script can requeue on it)
