@@ -551,6 +551,27 @@ def legacy(found: list[dict]) -> str:
     return " †" if found and not has_provenance(found[0]) else ""
 
 
+def learned_settings(settings: Any) -> Any:
+    """A run's settings less what names the run rather than what it learns: its seed and folder."""
+    if not isinstance(settings, dict):
+        return settings
+    return {k: learned_settings(v) for k, v in settings.items() if k not in ("seed", "save_folder")}
+
+
+def settings_agree(runs: list[dict]) -> bool:
+    """Whether runs that record their settings recorded the same ones, their seed and folder aside."""
+    kept = {json.dumps(learned_settings(r["settings"]), sort_keys=True) for r in runs if has_provenance(r)}
+    return len(kept) <= 1
+
+
+def marks(found: list[dict]) -> str:
+    """A cell's marks: † its runs predate the provenance record, ≠ they recorded different settings."""
+    return legacy(found) + ("" if settings_agree(found) else " ≠")
+
+
+UNEQUAL_NOTE = "≠ the cell's runs recorded different settings (their seed aside): not like for like."
+
+
 def cell_table(
     runs: dict[str, dict],
     methods: list[str],
@@ -568,7 +589,7 @@ def cell_table(
         for task, n in cells:
             found = cell_runs(runs, algo, task, n, seeds)
             missing = f" [{len(found)} of {len(seeds)} seeds]" if len(found) < len(seeds) else ""
-            row.append(value(found) + missing + legacy(found) if found else "not run")
+            row.append(value(found) + missing + marks(found) if found else "not run")
         lines.append("| " + " | ".join(row) + " |")
     return lines
 
@@ -646,7 +667,7 @@ def table_markdown(
                 ours = (
                     f"{mean_std([100 * r['success_rate'] for r in found])} / {mel_over_runs(found)}"
                     + (f" [{len(found)} of {len(seeds)} seeds]" if len(found) < len(seeds) else "")
-                    + legacy(found)
+                    + marks(found)
                     if found
                     else "not run"
                 )
@@ -671,6 +692,7 @@ def table_markdown(
         " reference's here on the same success rules, and the paper does not give the rule or start states that"
         " yield them, so they are shown, not compared.",
         "† the cell's runs predate the record of commit and settings in each run JSON: their code is not known.",
+        *([UNEQUAL_NOTE] if any(" ≠" in line for line in lines) else []),
         *(TUNED_NOTE if any(m in TUNED_METHODS for m in methods) else []),
         f"Wall-clock: {sum(r['minutes'] for r in counted):.1f} min of runs in all ({len(counted)} runs, one torch"
         f" thread each), {machines(counted)}.",

@@ -28,7 +28,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from benchmarks.paper import BENCHMARL_METHODS, RESULTS, method_and_cell, tuned_name
+from benchmarks.paper import BENCHMARL_METHODS, RESULTS, method_and_cell, settings_agree, tuned_name
 from sb3_hgat.provenance import has_provenance, provenance
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -120,19 +120,6 @@ def differences(runs: dict[str, dict[str, Any]]) -> list[str]:
     """The fingerprint fields in which the commits' runs differ (NaN equal to NaN, as JSON has it)."""
     first, *others = runs.values()
     return [key for key in FINGERPRINT if any(json.dumps(r[key]) != json.dumps(first[key]) for r in others)]
-
-
-def learned(settings: Any) -> Any:
-    """Settings less what names the run rather than what it learns: its seed and run folder."""
-    if not isinstance(settings, dict):
-        return settings
-    return {k: learned(v) for k, v in settings.items() if k not in ("seed", "save_folder")}
-
-
-def settings_agree(runs: list[dict[str, Any]]) -> bool:
-    """Whether a cell's runs recorded the same settings, their seed and run folder aside."""
-    kept = {json.dumps(learned(r["settings"]), sort_keys=True) for r in runs}
-    return len(kept) == 1
 
 
 def versions_differ(runs: list[dict[str, Any]]) -> dict[str, list[str]]:

@@ -352,6 +352,26 @@ def test_a_table_names_the_commits_its_runs_ran_on_with_how_many_each(tmp_path):
     assert packages.startswith(f"Packages whose versions differ between the runs: mpe2 {today} (2 runs) / 0 (1 run) (")
 
 
+def test_a_cell_whose_runs_recorded_different_settings_is_marked_not_like_for_like(tmp_path):
+    cells = tmp_path / "paper_runs" / "laptop"
+    cells.mkdir(parents=True)
+    rates = {"maac-navigation3-seed0": 1e-3, "maac-navigation3-seed1": 3e-4, "dgn-navigation3-seed0": 1e-3}
+    rates["dgn-navigation3-seed1"] = 1e-3
+    for name, rate in rates.items():
+        seed = int(name[-1])
+        run = {"success_rate": 0.5, "mel": 12.0, "mean_return": 1.0, "minutes": 10.0, "seed": seed, "history": []}
+        run |= {"settings": {"seed": seed, "algorithm": {"learning_rate": rate}}, "provenance": provenance()}
+        (cells / f"{name}.json").write_text(json.dumps(run))
+    main(["--table", "1", "--tasks", "navigation", "--seeds", "0", "1", "--aggregate-only", "--results", str(tmp_path)])
+    table = (tmp_path / "paper_table1.md").read_text()
+    row: dict[str, str] = {}
+    for line in table.splitlines():  # the S% table's rows ("ours (the paper's)"), the first of each method's
+        if line.startswith("| "):
+            row.setdefault(line.split(" | ")[0][2:], line.split(" | ")[1])
+    assert row["MAAC"].split(" (")[0].endswith(" ≠") and "≠" not in row["DGN"]  # the seed alone differs in DGN's
+    assert "≠ the cell's runs recorded different settings (their seed aside): not like for like." in table
+
+
 def test_the_plan_lists_the_runs_to_go_with_their_expected_minutes_and_runs_nothing(tmp_path, capsys):
     folder = tmp_path / "results" / "paper_runs" / "laptop"
     folder.mkdir(parents=True)

@@ -5,6 +5,7 @@ import json
 import pytest
 
 from benchmarks import same_training
+from benchmarks.paper import settings_agree
 from sb3_hgat.provenance import provenance
 
 
@@ -21,14 +22,14 @@ def test_a_cells_runs_are_grouped_by_commit_with_their_seeds_and_runs_of_unknown
     cells = same_training.recorded_runs(tmp_path)
     assert list(cells) == ["maac-line5"]
     assert same_training.commits_of(cells["maac-line5"]) == {"a" * 40: [0], "b" * 40: [1]}
-    assert same_training.settings_agree(cells["maac-line5"])  # the seed and the run's folder aside
+    assert settings_agree(cells["maac-line5"])  # the seed and the run's folder aside
     assert same_training.versions_differ(cells["maac-line5"]) == {}
     seed1 = json.loads((folder / "maac-line5-seed1.json").read_text())
     seed1["settings"]["benchmarl"]["lr"] = 3e-4
     seed1["provenance"]["versions"] |= {"mpe2": "0.9", "OS": "another kernel"}
     (folder / "maac-line5-seed1.json").write_text(json.dumps(seed1))
     cells = same_training.recorded_runs(tmp_path)
-    assert not same_training.settings_agree(cells["maac-line5"])
+    assert not settings_agree(cells["maac-line5"])
     today = provenance()["versions"]["mpe2"]
     assert same_training.versions_differ(cells["maac-line5"]) == {"mpe2": sorted(["0.9", today])}  # the OS aside
 
