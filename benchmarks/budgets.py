@@ -23,13 +23,10 @@ from benchmarks.paper import (
     RESULTS,
     TABLE_CELLS,
     cell_config,
-    cell_runs,
     finished_runs,
-    legacy,
     reference,
-    steps,
-    table_methods,
 )
+from benchmarks.paper_tables import cell_runs, legacy, steps, table_methods
 from benchmarks.stats import mean_std
 
 BUDGETS = ("laptop", "paper")

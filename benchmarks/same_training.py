@@ -28,7 +28,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from benchmarks.paper import BENCHMARL_METHODS, RESULTS, method_and_cell, settings_agree, tuned_name
+from benchmarks.paper import BENCHMARL_METHODS, RESULTS, method_and_cell, tuned_name
+from benchmarks.paper_tables import settings_agree
 from sb3_hgat.provenance import has_provenance, provenance
 
 ROOT = Path(__file__).resolve().parents[1]

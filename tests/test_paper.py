@@ -6,7 +6,8 @@ import pytest
 from conftest import finished_navigation3_runs, killed_at_evaluation, started_run
 
 from benchmarks.attempts import cpu_model
-from benchmarks.paper import PAPER_TABLE1, main, short_name, table_methods
+from benchmarks.paper import PAPER_TABLE1, main
+from benchmarks.paper_tables import short_name, table_methods
 from sb3_hgat.provenance import provenance
 
 
@@ -32,7 +33,7 @@ def test_the_smoke_table_1_runs_every_cell_resumes_a_killed_grid_and_writes_its_
 
 
 def test_the_wall_clock_names_each_cpu_with_its_runs_and_the_runs_that_predate_the_record():
-    from benchmarks.paper import machines
+    from benchmarks.paper_tables import machines
 
     runs = [{"cpus": ["Xeon A"]}, {"cpus": ["Xeon A"]}, {"cpus": ["Xeon A", "Xeon B"]}, {}]
     assert machines(runs) == "on Xeon A (2 runs); Xeon A + Xeon B (1 run); CPU not recorded (1 run)"
@@ -49,7 +50,7 @@ def test_table_3_is_the_curriculum_against_scratch(tmp_path):
 
 
 def test_a_curriculum_curve_counts_each_stage_after_the_ones_before():
-    from benchmarks.paper import stitched_history
+    from benchmarks.paper_tables import stitched_history
 
     stages = [
         {"timesteps": 450, "history": [{"timesteps": 300, "success_rate": 0.1}]},
@@ -425,7 +426,8 @@ def test_tasks_pick_a_task_or_one_team_size_and_an_unknown_name_is_refused(tmp_p
 def test_each_method_has_one_colour_in_every_panel_and_the_legend_names_it(tmp_path):
     import matplotlib.pyplot as plt
 
-    from benchmarks.paper import METHODS, plot
+    from benchmarks.paper import METHODS
+    from benchmarks.paper_tables import plot
 
     folder = tmp_path / "paper_runs" / "laptop"
     folder.mkdir(parents=True)
@@ -450,7 +452,7 @@ def test_each_method_has_one_colour_in_every_panel_and_the_legend_names_it(tmp_p
 def test_the_glance_figure_has_a_dot_per_seed_and_the_papers_figure(tmp_path):
     import matplotlib.pyplot as plt
 
-    from benchmarks.paper import glance
+    from benchmarks.paper_tables import glance
 
     folder = tmp_path / "paper_runs" / "laptop"
     folder.mkdir(parents=True)
@@ -481,7 +483,7 @@ def test_tuned_rows_are_table_1s_and_a_leader_is_named_without_nested_parenthese
 
 
 def test_the_glance_marks_a_tie_of_baselines_where_any_of_the_tied_cells_predates_the_record(tmp_path):
-    from benchmarks.paper import glance_markdown
+    from benchmarks.paper_tables import glance_markdown
 
     cells = tmp_path / "paper_runs" / "laptop"
     cells.mkdir(parents=True)

@@ -23,7 +23,7 @@ def test_the_readme_states_the_glance_table_as_the_run_jsons_give_it():
     """Every row of the README's results at a glance, and what the runs cost, as the committed
     run JSONs give them today: a re-run or a new run that changes a number fails this until the
     README says it (rebuild with ``python -m benchmarks.paper --table 1 --aggregate-only``)."""
-    from benchmarks.paper import glance_markdown
+    from benchmarks.paper_tables import glance_markdown
 
     readme = (index.RESULTS.parents[1] / "README.md").read_text()
     glance = glance_markdown()

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from benchmarks import same_training
-from benchmarks.paper import settings_agree
+from benchmarks.paper_tables import settings_agree
 from sb3_hgat.provenance import provenance
 
 
