@@ -2,6 +2,7 @@
 
     python -m benchmarks.same_training                         # every laptop cell whose runs span commits
     python -m benchmarks.same_training --cells maddpg-line5    # one cell (its commits, and today's)
+    python -m benchmarks.same_training --again                 # every one again, checked or not
 
 A cell's runs record their commit; a cell whose seeds ran on different commits is like for like
 only if the code between them trains the same. Each commit (and the checkout's own, ``HEAD``) is
@@ -10,7 +11,9 @@ checked out in a temporary git worktree and runs the cell's method on the cell's
 torch thread). Two commits train the same where those runs' learning curves and final evaluations
 are equal, float for float (training here is deterministic on one CPU). A tuned cell runs its
 method with the shared settings (the code is what differs; its runs' recorded settings are
-compared beside). Writes ``benchmarks/results/same_training.md`` and ``.json``.
+compared beside). Writes ``benchmarks/results/same_training.md`` and ``.json``, keeping the rows
+already there whose cell has the same seeds on the same commits (a check costs minutes a commit),
+so that a cell whose runs span commits anew is the one checked.
 """
 
 from __future__ import annotations
@@ -155,6 +158,11 @@ def check(cells: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
     return rows
 
 
+def checked_rows(record: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """The rows of a written ``same_training.json`` by cell."""
+    return {row["cell"]: row for row in record.get("cells", [])}
+
+
 def versions_text(versions: dict[str, list[str]]) -> str:
     return "; ".join(f"{package} {' / '.join(seen)}" for package, seen in versions.items())
 
@@ -194,6 +202,7 @@ def table(rows: list[dict[str, Any]], mixed: dict[str, dict[str, list[str]]]) ->
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--cells", nargs="+", help="cells by name, e.g. maddpg-line5 (default: those spanning commits)")
+    parser.add_argument("--again", action="store_true", help="check every cell again, not only those not yet checked")
     parser.add_argument("--results", type=Path, default=RESULTS)
     args = parser.parse_args(argv)
     found = recorded_runs(args.results)
@@ -201,7 +210,13 @@ def main(argv: list[str] | None = None) -> None:
     if unknown:
         parser.error(f"no laptop runs that record their commit for {', '.join(unknown)}; cells: {', '.join(found)}")
     spanning = {c: runs for c, runs in found.items() if len(commits_of(runs)) > 1}
-    rows = check({c: found[c] for c in args.cells} if args.cells else spanning)
+    record_file = args.results / "same_training.json"
+    checked = {} if args.again or not record_file.exists() else checked_rows(json.loads(record_file.read_text()))
+    kept = {c: row for c, row in checked.items() if c in spanning and row["seeds_by_commit"] == commits_of(spanning[c])}
+    named = set(args.cells or [])
+    to_check = {c: found[c] for c in args.cells} if args.cells else {c: r for c, r in spanning.items() if c not in kept}
+    fresh = {row["cell"]: row for row in check(to_check)}
+    rows = [fresh.get(c) or kept[c] for c in sorted(set(fresh) | (set(kept) - named))]
     mixed = {c: v for c, runs in found.items() if (v := versions_differ(runs))}
     command = "python -m benchmarks.same_training" + (f" --cells {' '.join(args.cells)}" if args.cells else "")
     record = {"command": command, "settings": {"budget": "smoke", "seed": 0, "fingerprint": list(FINGERPRINT)}}

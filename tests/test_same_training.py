@@ -60,3 +60,56 @@ def test_one_commit_run_twice_trains_the_same_and_a_changed_curve_is_told(tmp_pa
     assert same_training.differences({"one": first, "two": second}) == []
     nudged = [dict(h, mean_return=h["mean_return"] + 1e-12) for h in second["history"]]
     assert same_training.differences({"one": first, "two": dict(second, history=nudged)}) == ["history"]
+
+
+def test_a_cell_already_checked_on_the_same_commits_is_kept_and_a_cell_spanning_commits_anew_is_checked(
+    tmp_path, monkeypatch
+):
+    folder = tmp_path / "paper_runs" / "laptop"
+    folder.mkdir(parents=True)
+    for cell, commits in {"maac-line5": ("a", "b"), "sac-line5": ("a", "c"), "ppo-line5": ("a", "a")}.items():
+        for seed, commit in enumerate(commits):
+            run = {"seed": seed, "settings": {"seed": seed}, "provenance": provenance()}
+            run["provenance"]["commit"] = commit * 40
+            (folder / f"{cell}-seed{seed}.json").write_text(json.dumps(run))
+    asked = []
+
+    def check(cells):  # what a check writes, without its smoke runs
+        asked.append(sorted(cells))
+        rows = [{"cell": c, "seeds_by_commit": same_training.commits_of(r)} for c, r in cells.items()]
+        verdict = {
+            "today": "h" * 40,
+            "same_training": True,
+            "differs_in": [],
+            "not_run": {},
+            "settings_agree": True,
+            "versions_differ": {},
+        }
+        return [row | verdict for row in rows]
+
+    monkeypatch.setattr(same_training, "check", check)
+    maac = {"cell": "maac-line5", "seeds_by_commit": {"a" * 40: [0], "b" * 40: [1]}, "today": "t" * 40}
+    maac |= {
+        "same_training": False,
+        "differs_in": ["history"],
+        "not_run": {},
+        "settings_agree": True,
+        "versions_differ": {},
+    }
+    stale = dict(maac, cell="sac-line5", seeds_by_commit={"a" * 40: [0], "d" * 40: [1]})  # seed 1 ran again since
+    (tmp_path / "same_training.json").write_text(json.dumps({"cells": [maac, stale]}))
+    same_training.main(["--results", str(tmp_path)])
+    assert asked == [["sac-line5"]]  # ppo-line5's runs are on one commit
+    rows = json.loads((tmp_path / "same_training.json").read_text())["cells"]
+    assert [row["cell"] for row in rows] == ["maac-line5", "sac-line5"]
+    assert rows[0] == maac and rows[1]["today"] == "h" * 40  # maac's verdict kept, not made again
+    assert (
+        "| maac-line5 | aaaaaaa: 0; bbbbbbb: 1 | ttttttt | no: differs in history |"
+        in (tmp_path / "same_training.md").read_text()
+    )
+    same_training.main(["--again", "--results", str(tmp_path)])
+    assert asked[-1] == ["maac-line5", "sac-line5"]
+    same_training.main(["--cells", "ppo-line5", "--results", str(tmp_path)])
+    assert asked[-1] == ["ppo-line5"]
+    rows = json.loads((tmp_path / "same_training.json").read_text())["cells"]
+    assert [row["cell"] for row in rows] == ["maac-line5", "ppo-line5", "sac-line5"]
