@@ -243,7 +243,10 @@ def test_a_killed_worker_loses_no_finished_trial_and_the_study_resumes(tmp_path,
     while time.time() < deadline:  # kill it during a trial, after at least one finished
         time.sleep(0.05)
         if storage.exists():
-            study, done = finished(storage, "resume")
+            try:
+                study, done = finished(storage, "resume")
+            except KeyError:  # the journal file is there before the worker has written the study into it
+                continue
             if done and study.get_trials(states=(TrialState.RUNNING,)):
                 break
     proc.send_signal(signal.SIGKILL)
