@@ -31,7 +31,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from benchmarks.paper import BENCHMARL_METHODS, RESULTS, method_and_cell, tuned_name
+from benchmarks.paper import BENCHMARL_METHODS, RESULTS, job_name, method_and_cell, tuned_name
 from benchmarks.paper_tables import settings_agree
 from sb3_hgat.provenance import has_provenance, provenance
 
@@ -96,8 +96,7 @@ def smoke_run(commit: str, job: tuple, scratch: Path) -> dict[str, Any]:
     done = subprocess.run(argv, cwd=tree, env=env, capture_output=True, text=True)
     if done.returncode:
         raise NotRunnable((done.stderr.strip().splitlines() or ["no output"])[-1])
-    name = f"{job[0]}-{job[1]}{job[2]}-seed{job[3]}" + ("-curriculum" if job[5] == "curriculum" else "")
-    run = json.loads((out / "results" / "paper_runs" / "smoke" / f"{name}.json").read_text())
+    run = json.loads((out / "results" / "paper_runs" / "smoke" / f"{job_name(job)}.json").read_text())
     if run["provenance"]["commit"] != commit:  # an installed copy of the package came before the worktree's
         raise RuntimeError(f"{job} at {commit[:7]} ran the code of {run['provenance']['commit'][:7]}")
     return run
