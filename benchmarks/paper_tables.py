@@ -81,14 +81,20 @@ def commits(runs: list[dict]) -> str:
     return "; ".join(f"{commit} ({n} run{'s' * (n != 1)})" for commit, n in counts)
 
 
-def package_versions(runs: list[dict]) -> str:
-    """The packages whose versions differ between the runs that record them, with how many runs
-    each (the OS's kernel string aside): a cell is like for like in its packages only where they agree."""
+def version_counts(runs: list[dict]) -> dict[str, Counter]:
+    """The packages whose recorded versions differ between runs (the OS's kernel string aside),
+    each with how many runs recorded each version; runs without a provenance record are skipped."""
     seen: dict[str, Counter] = {}
     for run in filter(has_provenance, runs):
         for package, version in run["provenance"]["versions"].items():
             seen.setdefault(package, Counter())[version] += 1
-    differ = {package: kept for package, kept in seen.items() if len(kept) > 1 and package != "OS"}
+    return {package: kept for package, kept in seen.items() if len(kept) > 1 and package != "OS"}
+
+
+def package_versions(runs: list[dict]) -> str:
+    """The packages whose versions differ between the runs that record them, with how many runs
+    each: a cell is like for like in its packages only where they agree."""
+    differ = version_counts(runs)
     if not differ:
         return "Packages: the same versions in every run that records them."
     listed = "; ".join(

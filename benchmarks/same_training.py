@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from benchmarks.paper import BENCHMARL_METHODS, RESULTS, job_name, method_and_cell, tuned_name
-from benchmarks.paper_tables import settings_agree
+from benchmarks.paper_tables import settings_agree, version_counts
 from sb3_hgat.provenance import has_provenance, provenance
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -126,13 +126,9 @@ def differences(runs: dict[str, dict[str, Any]]) -> list[str]:
 
 
 def versions_differ(runs: list[dict[str, Any]]) -> dict[str, list[str]]:
-    """The packages whose versions differ between a cell's runs (the OS's kernel string aside),
-    with the versions; a smoke run here uses the versions installed today."""
-    seen: dict[str, set[str]] = defaultdict(set)
-    for run in runs:
-        for package, version in run["provenance"]["versions"].items():
-            seen[package].add(version)
-    return {package: sorted(v) for package, v in seen.items() if len(v) > 1 and package != "OS"}
+    """The packages whose versions differ between a cell's runs, with the versions; a smoke run
+    here uses the versions installed today."""
+    return {package: sorted(kept) for package, kept in version_counts(runs).items()}
 
 
 def check(cells: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
