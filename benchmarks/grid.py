@@ -379,6 +379,11 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_intermixed_args(argv)  # the names may come after the options
     if args.time_limit is not None and args.time_limit <= 0:
         parser.error(f"--time-limit is in minutes and must be positive, got {args.time_limit}")
+    if run_names := [task for task in args.tasks or [] if "/" in task]:
+        parser.error(
+            f"--tasks took the run names {', '.join(run_names)}: --tasks takes every word after it,"
+            " so give the runs before it (`submit laptop/NAME --again --tasks ...`) or end --tasks with `--`"
+        )
     if args.in_pieces and args.time_limit is None:
         parser.error("--in-pieces needs --time-limit: the minutes at which a piece pauses")
     if args.command != "submit" and args.storage.endswith(".log") and not Path(args.storage).is_file():

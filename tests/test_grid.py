@@ -190,6 +190,12 @@ def test_submit_again_queues_a_finished_run_to_start_over_and_refuses_a_name_not
     err = capsys.readouterr().err
     assert "--again needs the finished runs to queue again, as budget/name" in err
     assert "not runs of the grid given: smoke/sac-navigation3-seed7 (as budget/name, e.g. smoke/sac-" in err
+    swallowed = ["submit", *argv, "--again", "--tasks", "navigation3", "smoke/sac-navigation3-seed0"]
+    with pytest.raises(SystemExit):  # --tasks takes the run's name as a task
+        main(swallowed)
+    assert "--tasks took the run names smoke/sac-navigation3-seed0" in capsys.readouterr().err
+    main([*swallowed[:-1], "--", swallowed[-1]])  # ended with --, the name is a run's
+    assert "queued 1 runs again: sac-navigation3-seed0" in capsys.readouterr().out
 
 
 def test_withdraw_leaves_a_run_that_a_worker_claims_meanwhile_running(tmp_path):
