@@ -339,3 +339,24 @@ def test_a_worker_told_to_exit_when_idle_leaves_another_workers_running_run_and_
         work(study, storage, tmp_path / "results", tmp_path / "runs")
     (trial,) = study.get_trials()
     assert trial.state == TrialState.RUNNING  # the other worker's run left as it was
+
+
+def test_a_worker_finishes_table_3_and_its_curriculum_holds_the_last_stages_success_rate(tmp_path, capsys):
+    storage, results, runs = str(tmp_path / "g.log"), tmp_path / "results", tmp_path / "runs"
+    argv = ["--storage", storage, "--table", "3", "--budget", "smoke", "--seeds", "0"]
+    argv += ["--results", str(results), "--runs", str(runs)]
+    main(["submit", *argv])
+    main(["work", *argv])
+    main(["status", *argv])
+    assert "0 waiting, 0 running, 2 done, 0 failed" in capsys.readouterr().out
+    study = optuna.load_study(
+        study_name="paper-grid",
+        storage=optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(storage)),
+    )
+    values = {t.user_attrs["name"]: t.value for t in study.get_trials()}
+    written = finished_runs("smoke", results)
+    curriculum = written["hgatsac-line10-seed0-curriculum"]["curriculum"]["stages"]
+    assert values == {
+        "hgatsac-line10-seed0-curriculum": curriculum[-1]["success_rate"],  # stage N = 10's, not stage 5's
+        "hgatsac-line10-seed0": written["hgatsac-line10-seed0"]["success_rate"],
+    }
