@@ -43,7 +43,7 @@ def table3_runs(runs: dict[str, dict], seeds: list[int]) -> tuple[list[dict], li
     """Table 3's finished cells among ``runs``: the curricula, and the runs from scratch at N = 10."""
     curricula = [c for s in seeds if (c := runs.get(job_name(("hgatsac", "line", 10, s, "", "curriculum"))))]
     scratch = [c for s in seeds if (c := runs.get(run_name("hgatsac", "line", 10, s)))]
-    return curricula, scratch
+    return recorded_or_all(curricula), recorded_or_all(scratch)
 
 
 def table_runs(
@@ -111,7 +111,12 @@ def cell_runs(runs: dict[str, dict], algo: str, task: str, n: int, seeds: list[i
     """The finished runs of one cell (method, task, team size), in the order of ``seeds``: those
     that record their commit and settings where the cell has any, so that no cell mixes them
     with runs of unknown code (``legacy``)."""
-    found = [runs[k] for s in seeds if (k := run_name(algo, task, n, s)) in runs]
+    return recorded_or_all([runs[k] for s in seeds if (k := run_name(algo, task, n, s)) in runs])
+
+
+def recorded_or_all(found: list[dict]) -> list[dict]:
+    """A cell's runs that record their commit and settings where it has any, else all of them: a
+    cell never mixes runs of known code with runs of unknown code."""
     return [r for r in found if has_provenance(r)] or found
 
 
@@ -201,7 +206,7 @@ def table_markdown(
             ("curriculum, stage N = 10", [d["stages"][-1] for d in done], curricula, PAPER_TABLE3["stage-10"]),
             ("from scratch N = 10, same budget", scratch, scratch, PAPER_TABLE3["scratch"]),
         ):
-            per_seed = (" / ".join(f"{100 * r['success_rate']:.0f}" for r in rows) or "not run") + legacy(runs_of_row)
+            per_seed = (" / ".join(f"{100 * r['success_rate']:.0f}" for r in rows) or "not run") + marks(runs_of_row)
             s = mean_std([100 * r["success_rate"] for r in rows])
             near = mean_std([r.get("within", {}).get("0.1", np.nan) for r in rows], 100)  # n/a: not measured then
             mel = mel_over_runs(rows)
@@ -439,6 +444,7 @@ def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
         stage = steps(curriculum_stage_config(0, budget)["timesteps"])  # each stage half the N = 10 budget
         lines.append(
             f"| line, 5 → 10 (curriculum) | {mean_std([100 * r['success_rate'] for r in last])}{legacy(curricula)}"
+            f"{few(curricula)}"
             f" | – | {PAPER_TABLE3['stage-10'][0]:.1f} | {100 * reference('line', 10)['success_rate']:.1f}"
             f" | {stage} + {stage} |"
         )

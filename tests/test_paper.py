@@ -525,3 +525,26 @@ def test_a_started_run_is_planned_at_the_pace_it_kept(tmp_path, capsys):
     assert "maddpg-navigation3-seed0: 35 min to go, at its own pace (100000 of 450000 agent-steps done)" in (
         capsys.readouterr().out  # 10 min for 100k agent-steps, 350k to go; no finished run to go by
     )
+
+
+def test_table_3_shows_only_the_seeds_of_known_code_where_a_row_has_any_and_the_glance_says_how_many(tmp_path):
+    cells = tmp_path / "paper_runs" / "laptop"
+    cells.mkdir(parents=True)
+    stage = {"success_rate": 1.0, "mel": 10.0, "mean_return": 1.0, "timesteps": 100, "history": []}
+    for seed, recorded in ((0, True), (1, False), (2, False)):  # seeds 1-2 from before the record
+        made_by = {"settings": {}, "provenance": provenance()} if recorded else {}
+        curriculum = {"stages": [stage, dict(stage, success_rate=0.9 if recorded else 0.5)]}
+        run = {"curriculum": curriculum, "seed": seed, "minutes": 10.0, "history": []} | made_by
+        (cells / f"hgatsac-line10-seed{seed}-curriculum.json").write_text(json.dumps(run))
+        scratch = dict(stage, success_rate=0.2 if recorded else 0.6, seed=seed, minutes=10.0) | made_by
+        (cells / f"hgatsac-line10-seed{seed}.json").write_text(json.dumps(scratch))
+    main(["--table", "3", "--aggregate-only", "--results", str(tmp_path)])
+    rows = {
+        line.split(" | ")[0][2:]: line.split(" | ")[1:3]
+        for line in (tmp_path / "paper_table3.md").read_text().splitlines()
+        if line.startswith("| ")
+    }
+    assert rows["curriculum, stage N = 10"] == ["90", "90.0"]  # seed 0 alone, not mixed with seeds 1-2's 50
+    assert rows["from scratch N = 10, same budget"] == ["20", "20.0"]
+    glance = (tmp_path / "paper_glance.md").read_text()
+    assert "| line, 5 → 10 (curriculum) | 90.0 [1 of 3 seeds] |" in glance
