@@ -49,6 +49,7 @@ from pathlib import Path
 from typing import Any
 
 import optuna
+import yaml
 from optuna.exceptions import UpdateFinishedTrialError
 from optuna.storages import BaseStorage
 from optuna.trial import TrialState
@@ -67,6 +68,7 @@ from benchmarks.paper import (
     run_folder,
     runs_to_go,
 )
+from sb3_hgat.checkpoints import checkpoints_of
 from sb3_hgat.provenance import cpu_model
 from sb3_hgat.training import TrainingPaused
 from sb3_hgat.tune.storage import heartbeat, is_dead, open_storage, trial_id, worker_name
@@ -326,8 +328,11 @@ def status(study: optuna.Study, runs: Path | None = None) -> str:
     ]
 
     for t in running:
-        to_go = None if runs is None else minutes_to_go(tuple(t.user_attrs["job"]), runs)
+        job = tuple(t.user_attrs["job"])
+        to_go = None if runs is None else minutes_to_go(job, runs)
         progress = "" if to_go is None else f"; {to_go[1]} of {to_go[2]} agent-steps, about {to_go[0]:.0f} min to go"
+        if runs is not None and job[5] == "curriculum":
+            progress = curriculum_progress(run_folder(job, runs))
         worker = t.user_attrs.get("worker", "no worker named")
         died = "; its worker died: the next worker queues it again" if is_dead(worker) else ""
         lines.append(f"running: {label(t)} ({worker}{progress}{died})")
@@ -335,6 +340,17 @@ def status(study: optuna.Study, runs: Path | None = None) -> str:
     lines += [f"paused: {name} (last at {steps} agent-steps)" for name, steps in paused.items()]
     lines += [f"next: {', '.join(map(label, waiting[:10])) or 'nothing waits'}" + (" ..." if len(waiting) > 10 else "")]
     return "\n".join(lines)
+
+
+def curriculum_progress(folder: Path) -> str:
+    """How far a curriculum got: its latest stage with a checkpoint, the agent-steps there and the
+    stage's own; "" before its first checkpoint."""
+    stages = sorted((int(p.name.removeprefix("stage-")), p) for p in folder.glob("stage-*") if p.is_dir())
+    for n, stage in reversed(stages):
+        if found := checkpoints_of(stage):
+            total = yaml.safe_load((stage / "hyperparams.yaml").read_text())["timesteps"]
+            return f"; stage N = {n}: {found[-1][0]} of {total} agent-steps"
+    return ""
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -293,6 +293,24 @@ def test_status_says_how_far_a_running_run_is_and_its_minutes_to_go(tmp_path, ca
     )
 
 
+def test_status_says_which_stage_a_running_curriculum_is_in_and_how_far(tmp_path, capsys):
+    from benchmarks.grid import grid_storage, open_grid, take_run
+
+    storage, runs = str(tmp_path / "g.log"), tmp_path / "runs"
+    main(["submit", "--storage", storage, "--table", "3", "--budget", "smoke", "--seeds", "0"])
+    grid_store = grid_storage(storage)
+    take_run(open_grid(grid_store, "paper-grid"), grid_store, lambda job: True).set_user_attr("worker", "w:1")
+    folder = runs / "paper" / "smoke" / "hgatsac-line10-seed0-curriculum"
+    (folder / "stage-10").mkdir(parents=True)  # begun, no checkpoint yet
+    started_run(folder / "stage-5", 400, 450, 2.0)
+    main(["status", "--storage", storage, "--runs", str(runs)])
+    said = "running: smoke/hgatsac-line10-seed0-curriculum (w:1; stage N = 5: 400 of 450 agent-steps)"
+    assert said in capsys.readouterr().out
+    started_run(folder / "stage-10", 100, 460, 1.0)
+    main(["status", "--storage", storage, "--runs", str(runs)])
+    assert "(w:1; stage N = 10: 100 of 460 agent-steps)" in capsys.readouterr().out
+
+
 def test_status_says_a_running_runs_worker_died_and_leaves_the_run_as_it_is(tmp_path, capsys):
     from benchmarks.grid import grid_storage, open_grid, take_run
     from sb3_hgat.tune.storage import worker_name
