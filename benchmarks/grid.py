@@ -60,6 +60,7 @@ from benchmarks.paper import (
     add_methods_argument,
     cell_minutes,
     estimate,
+    final_evaluation,
     finished_runs,
     grid,
     job_name,
@@ -249,14 +250,9 @@ def work(
             continue
         result = json.loads((results / "paper_runs" / job[4] / f"{name}.json").read_text())
         trial.set_user_attr("result", result)
-        study.tell(trial, success_rate(result))
+        study.tell(trial, final_evaluation(result)["success_rate"])  # a curriculum: its last stage's
         finished.append(name)
         log(f"{name}: done")
-
-
-def success_rate(result: dict[str, Any]) -> float:
-    """The value a finished run's trial holds: its success rate, a curriculum's at its last stage."""
-    return result["curriculum"]["stages"][-1]["success_rate"] if "curriculum" in result else result["success_rate"]
 
 
 def fits_or_pauses(fits: Callable[[tuple], bool], piece_fits: bool, job: tuple) -> bool:

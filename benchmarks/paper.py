@@ -140,6 +140,11 @@ def run_name(algo: str, task: str, n_agents: int, seed: int) -> str:
     return f"{algo}-{task}{n_agents}-seed{seed}"
 
 
+def final_evaluation(run: dict[str, Any]) -> dict[str, Any]:
+    """A finished run's last evaluation (success rate, return, MEL): a curriculum's last stage's."""
+    return run["curriculum"]["stages"][-1] if "curriculum" in run else run
+
+
 def job_name(job: tuple) -> str:
     algo, task, n_agents, seed, _, kind = job
     if kind == "tuned":  # a row of its own: the method with its study's best settings

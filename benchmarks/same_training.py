@@ -31,7 +31,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from benchmarks.paper import BENCHMARL_METHODS, RESULTS, job_name, method_and_cell, tuned_name
+from benchmarks.paper import BENCHMARL_METHODS, RESULTS, final_evaluation, job_name, method_and_cell, tuned_name
 from benchmarks.paper_tables import settings_agree, version_counts
 from sb3_hgat.provenance import has_provenance, provenance
 
@@ -119,10 +119,17 @@ def git(*args: str) -> str:
     return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=True).stdout.strip()
 
 
+def fingerprint(run: dict[str, Any]) -> dict[str, Any]:
+    """What training decided in a run: :data:`FINGERPRINT`'s fields, a curriculum's for each stage."""
+    if "curriculum" in run:
+        return {f"stage {s['stage']} {key}": s[key] for s in run["curriculum"]["stages"] for key in FINGERPRINT}
+    return {key: run[key] for key in FINGERPRINT}
+
+
 def differences(runs: dict[str, dict[str, Any]]) -> list[str]:
     """The fingerprint fields in which the commits' runs differ (NaN equal to NaN, as JSON has it)."""
-    first, *others = runs.values()
-    return [key for key in FINGERPRINT if any(json.dumps(r[key]) != json.dumps(first[key]) for r in others)]
+    first, *others = map(fingerprint, runs.values())
+    return [key for key in first if any(json.dumps(r[key]) != json.dumps(first[key]) for r in others)]
 
 
 def versions_differ(runs: list[dict[str, Any]]) -> dict[str, list[str]]:
@@ -147,7 +154,7 @@ def check(cells: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
             row = {"cell": cell, "smoke_job": list(job), "seeds_by_commit": commits, "today": head}
             row |= {"same_training": None if failed else not differ, "differs_in": differ, "not_run": failed}
             row |= {"settings_agree": settings_agree(recorded), "versions_differ": versions_differ(recorded)}
-            row["smoke_return"] = {c[:7]: r["mean_return"] for c, r in runs.items()}
+            row["smoke_return"] = {c[:7]: final_evaluation(r)["mean_return"] for c, r in runs.items()}
             rows.append(row)
             print(f"{cell}: {verdict(row)}", flush=True)
     return rows

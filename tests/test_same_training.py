@@ -43,6 +43,14 @@ def test_a_tuned_or_benchmarl_cell_stands_for_its_methods_code_run_small():
     assert same_training.cell_job("hgatsac-line10-curriculum") == curriculum
 
 
+def test_curriculum_runs_are_compared_stage_by_stage():
+    stage = {"timesteps": 450, "success_rate": 0.0, "mel": float("nan"), "mean_return": -5.0, "history": [1.0]}
+    run = {"curriculum": {"stages": [dict(stage, stage=5), dict(stage, stage=10)]}}
+    assert same_training.differences({"one": run, "two": json.loads(json.dumps(run))}) == []  # NaN equals NaN
+    changed = {"curriculum": {"stages": [dict(stage, stage=5), dict(stage, stage=10, history=[2.0])]}}
+    assert same_training.differences({"one": run, "two": changed}) == ["stage 10 history"]
+
+
 @pytest.mark.slow
 def test_one_commit_run_twice_trains_the_same_and_a_changed_curve_is_told(tmp_path):
     """The check's premise: a commit's smoke run, in its own worktree and process, is the same run
