@@ -429,6 +429,7 @@ def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
         baseline = "not run"
         if others:
             leaders = [algo for algo, value in others.items() if value == max(others.values())]
+            leaders.sort(key=lambda algo: -len(cells[algo]))  # the tied cell of the most seeds shows the figure
             named = "all" if len(leaders) == len(others) > 1 else ", ".join(map(short_name, leaders))
             baseline = s_percent(cells[leaders[0]], f" ({named})", [cells[algo] for algo in leaders])
         ours = cells["hgatsac"]

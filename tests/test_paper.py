@@ -498,6 +498,27 @@ def test_the_glance_marks_a_tie_of_baselines_where_any_of_the_tied_cells_predate
     assert "| 0.0 ± 0.0 (all) † |" in row  # MADDPG's cell is today's, but the tie is also MAAC's
 
 
+def test_a_tie_of_baselines_shows_the_figure_of_the_tied_cell_with_the_most_seeds(tmp_path):
+    from benchmarks.paper_tables import glance_markdown
+
+    cells = tmp_path / "paper_runs" / "laptop"
+    cells.mkdir(parents=True)
+    ran = {"g2anet-line5": (0,), "maac-line5": (0, 1, 2), "hgatsac-line5": (0, 1, 2), "maddpg-line5": (0, 1, 2)}
+    for name, seeds in ran.items():
+        for seed in seeds:
+            run = {
+                "success_rate": 0.0 if name.startswith("maddpg") else 1.0,
+                "mel": 11.0,
+                "minutes": 1.0,
+                "seed": seed,
+                "mean_return": -5.0,
+            }
+            run.update(history=[], settings={}, provenance=provenance())
+            (cells / f"{name}-seed{seed}.json").write_text(json.dumps(run))
+    (row,) = [line for line in glance_markdown("laptop", tmp_path).splitlines() if line.startswith("| line, 5 |")]
+    assert "| 100.0 ± 0.0 (MAAC, G2ANet) |" in row  # MAAC's three seeds, not G2ANet's one
+
+
 def test_a_plan_at_the_paper_budget_scales_the_laptop_runs_by_agent_steps_as_a_guess(tmp_path, capsys):
     folder = tmp_path / "results" / "paper_runs" / "laptop"
     folder.mkdir(parents=True)
