@@ -49,7 +49,6 @@ from pathlib import Path
 from typing import Any
 
 import optuna
-import yaml
 from optuna.exceptions import UpdateFinishedTrialError
 from optuna.storages import BaseStorage
 from optuna.trial import TrialState
@@ -65,6 +64,7 @@ from benchmarks.paper import (
     grid,
     job_name,
     minutes_to_go,
+    planned_timesteps,
     run_cell,
     run_folder,
     runs_to_go,
@@ -325,10 +325,7 @@ def status(study: optuna.Study, runs: Path | None = None) -> str:
 
     for t in running:
         job = tuple(t.user_attrs["job"])
-        to_go = None if runs is None else minutes_to_go(job, runs)
-        progress = "" if to_go is None else f"; {to_go[1]} of {to_go[2]} agent-steps, about {to_go[0]:.0f} min to go"
-        if runs is not None and job[5] == "curriculum":
-            progress = curriculum_progress(run_folder(job, runs))
+        progress = "" if runs is None else run_progress(job, runs)
         worker = t.user_attrs.get("worker", "no worker named")
         died = "; its worker died: the next worker queues it again" if is_dead(worker) else ""
         lines.append(f"running: {label(t)} ({worker}{progress}{died})")
@@ -338,14 +335,21 @@ def status(study: optuna.Study, runs: Path | None = None) -> str:
     return "\n".join(lines)
 
 
+def run_progress(job: tuple, runs: Path) -> str:
+    """How far a running run got at its last checkpoint: its minutes to go at its pace, a curriculum its stage."""
+    if job[5] == "curriculum":
+        return curriculum_progress(run_folder(job, runs))
+    to_go = minutes_to_go(job, runs)
+    return "" if to_go is None else f"; {to_go[1]} of {to_go[2]} agent-steps, about {to_go[0]:.0f} min to go"
+
+
 def curriculum_progress(folder: Path) -> str:
     """How far a curriculum got: its latest stage with a checkpoint, the agent-steps there and the
     stage's own; "" before its first checkpoint."""
     stages = sorted((int(p.name.removeprefix("stage-")), p) for p in folder.glob("stage-*") if p.is_dir())
     for n, stage in reversed(stages):
         if found := checkpoints_of(stage):
-            total = yaml.safe_load((stage / "hyperparams.yaml").read_text())["timesteps"]
-            return f"; stage N = {n}: {found[-1][0]} of {total} agent-steps"
+            return f"; stage N = {n}: {found[-1][0]} of {planned_timesteps(stage)} agent-steps"
     return ""
 
 

@@ -145,6 +145,11 @@ def final_evaluation(run: dict[str, Any]) -> dict[str, Any]:
     return run["curriculum"]["stages"][-1] if "curriculum" in run else run
 
 
+def planned_timesteps(out: Path) -> int:
+    """The agent-steps a started run's folder (or a curriculum stage's) was set to train for."""
+    return int(yaml.safe_load((out / "hyperparams.yaml").read_text())["timesteps"])
+
+
 def job_name(job: tuple) -> str:
     algo, task, n_agents, seed, _, kind = job
     if kind == "tuned":  # a row of its own: the method with its study's best settings
@@ -237,7 +242,7 @@ def minutes_to_go(job: tuple, runs: Path) -> tuple[float, int, int] | None:
         out = run_folder(job, runs)
         if kind not in PACED or (kept := pace(out)) is None:
             return None
-        (steps, seconds), total = kept, int(yaml.safe_load((out / "hyperparams.yaml").read_text())["timesteps"])
+        (steps, seconds), total = kept, planned_timesteps(out)
     return seconds / steps * max(0, total - steps) / 60, steps, total
 
 

@@ -28,6 +28,7 @@ from benchmarks.paper import (
     TUNED_METHODS,
     cell_config,
     curriculum_stage_config,
+    final_evaluation,
     finished_runs,
     job_name,
     reference,
@@ -203,7 +204,7 @@ def table_markdown(
         ]
         for label, rows, runs_of_row, paper in (  # runs_of_row: the run JSONs the row comes from
             ("curriculum, stage N = 5", [d["stages"][0] for d in done], curricula, PAPER_TABLE3["stage-5"]),
-            ("curriculum, stage N = 10", [d["stages"][-1] for d in done], curricula, PAPER_TABLE3["stage-10"]),
+            ("curriculum, stage N = 10", [final_evaluation(c) for c in curricula], curricula, PAPER_TABLE3["stage-10"]),
             ("from scratch N = 10, same budget", scratch, scratch, PAPER_TABLE3["scratch"]),
         ):
             per_seed = (" / ".join(f"{100 * r['success_rate']:.0f}" for r in rows) or "not run") + marks(runs_of_row)
@@ -441,7 +442,7 @@ def glance_markdown(budget: str = "laptop", results: Path = RESULTS) -> str:
         )
     curricula, _ = table3_runs(runs, seeds)
     if curricula:
-        last = [c["curriculum"]["stages"][-1] for c in curricula]
+        last = [final_evaluation(c) for c in curricula]
         stage = steps(curriculum_stage_config(0, budget)["timesteps"])  # each stage half the N = 10 budget
         lines.append(
             f"| line, 5 → 10 (curriculum) | {mean_std([100 * r['success_rate'] for r in last])}{legacy(curricula)}"
