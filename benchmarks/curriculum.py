@@ -80,11 +80,12 @@ def zero_shot(folder: Path, sizes: list[int], episodes: int = 100) -> dict[str, 
     cache = folder / "zero_shot.json"
     if cache.is_file():
         return json.loads(cache.read_text())
+    from sb3_hgat.curriculum import stage_folder
     from sb3_hgat.experiment import evaluate_saved
 
     results: dict[str, dict[str, dict]] = {}
     for i, stage in enumerate(sizes[:-1]):
-        model = str(folder / f"stage-{stage}" / "model.zip")
+        model = str(stage_folder(folder, stage) / "model.zip")
         results[str(stage)] = {str(n): evaluate_saved(model, episodes, n_agents=n)[0].as_dict() for n in sizes[i + 1 :]}
     cache.write_text(json.dumps(results, indent=2))
     return results
@@ -104,10 +105,12 @@ def brief(run: Path) -> dict:
 
 def seed_record(folder: Path, seed: int) -> dict:
     """A finished seed's entry in its summary."""
+    from sb3_hgat.curriculum import scratch_folder, stage_folder
+
     sizes = [stage["stage"] for stage in json.loads((folder / "curriculum.json").read_text())["stages"]]
-    stages = [brief(folder / f"stage-{n}") for n in sizes]
+    stages = [brief(stage_folder(folder, n)) for n in sizes]
     record = {"seed": seed, "cpu": cpu_model(), "stages": stages, "zero_shot": zero_shot(folder, sizes)}
-    scratch = folder / f"scratch-{sizes[-1]}"
+    scratch = scratch_folder(folder, sizes[-1])
     if (scratch / "evaluation.json").is_file():
         record["scratch"] = brief(scratch)
     return record

@@ -70,6 +70,7 @@ from benchmarks.paper import (
     runs_to_go,
 )
 from sb3_hgat.checkpoints import checkpoints_of
+from sb3_hgat.curriculum import stage_folders
 from sb3_hgat.provenance import cpu_model
 from sb3_hgat.training import TrainingPaused
 from sb3_hgat.tune.storage import heartbeat, is_dead, open_storage, trial_id, worker_name
@@ -346,8 +347,7 @@ def run_progress(job: tuple, runs: Path) -> str:
 def curriculum_progress(folder: Path) -> str:
     """How far a curriculum got: its latest stage with a checkpoint, the agent-steps there and the
     stage's own; "" before its first checkpoint."""
-    stages = sorted((int(p.name.removeprefix("stage-")), p) for p in folder.glob("stage-*") if p.is_dir())
-    for n, stage in reversed(stages):
+    for n, stage in reversed(stage_folders(folder)):
         if found := checkpoints_of(stage):
             return f"; stage N = {n}: {found[-1][0]} of {planned_timesteps(stage)} agent-steps"
     return ""

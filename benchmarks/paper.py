@@ -322,6 +322,7 @@ def run_cell(
     :class:`sb3_hgat.training.TrainingPaused`."""
     import torch
 
+    from sb3_hgat.curriculum import stage_folders
     from sb3_hgat.experiment import curriculum, deep_update, has_checkpoints, train_once
 
     algo, task, n_agents, seed, budget, kind = job
@@ -344,7 +345,8 @@ def run_cell(
         per_stage = config["timesteps"] // 2
         report = curriculum(stages, per_stage, out, None, False, compare=False, resume=True, stop_at=stop_at)
         result: dict[str, Any] = {"curriculum": report}
-        adopted = [json.loads(p.read_text()) for p in sorted(out.glob("stage-*/adopted.json"))]
+        marks = [stage / "adopted.json" for _, stage in stage_folders(out)]
+        adopted = [json.loads(mark.read_text()) for mark in marks if mark.is_file()]
         if adopted:
             result["adopted_stages"] = adopted
             adopted_minutes = sum(a["minutes"] for a in adopted)
@@ -432,6 +434,7 @@ def adopt_curriculum_stages(runs: Path = Path("runs")) -> list[str]:
     the grid spends its minutes on stage 10. The run's final model, settings, evaluation and
     wall-clock are copied in, with ``adopted.json`` saying from where; a stage the grid has begun
     or finished itself is left alone."""
+    from sb3_hgat.curriculum import stage_folder
     from sb3_hgat.experiment import has_checkpoints, has_finished
 
     adopted = []
@@ -441,7 +444,7 @@ def adopt_curriculum_stages(runs: Path = Path("runs")) -> list[str]:
         if run_settings(folder) != as_written(curriculum_stage_config(seed, "laptop")):
             continue
         name = job_name(("hgatsac", "line", 10, seed, "laptop", "curriculum"))
-        stage = runs / "paper" / "laptop" / name / f"stage-{CURRICULUM_FIRST}"
+        stage = stage_folder(runs / "paper" / "laptop" / name, CURRICULUM_FIRST)
         if has_finished(stage) or has_checkpoints(stage):
             continue
         stage.mkdir(parents=True, exist_ok=True)

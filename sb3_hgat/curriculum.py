@@ -20,6 +20,22 @@ from sb3_hgat.settings import algorithm_kwargs, load_hyperparams, make_envs, sca
 from sb3_hgat.training import make_run_folder, train_once
 
 
+def stage_folder(out: Path, n_agents: int) -> Path:
+    """Where a curriculum in ``out`` trains its stage of ``n_agents`` agents."""
+    return out / f"stage-{n_agents}"
+
+
+def scratch_folder(out: Path, n_agents: int) -> Path:
+    """Where a curriculum in ``out`` trains its comparison from scratch on ``n_agents`` agents."""
+    return out / f"scratch-{n_agents}"
+
+
+def stage_folders(out: Path) -> list[tuple[int, Path]]:
+    """The stage folders a curriculum in ``out`` has begun, by team size, smallest first."""
+    found = (p for p in out.glob("stage-*") if p.is_dir() and p.name.removeprefix("stage-").isdigit())
+    return sorted((int(p.name.removeprefix("stage-")), p) for p in found)
+
+
 def carry_over(model: Any, env: Any, path: Path, config: dict[str, Any] | None = None) -> Any:
     """The same weights on a team of another size: save, then load with the new env and, given the
     next stage's ``config``, its training settings (a loaded model keeps the saved ones otherwise)."""
@@ -102,7 +118,7 @@ def curriculum(
     for config in stages:
         n = config["n_agents"]
         stage = dict(config, timesteps=timesteps_per_stage)
-        folder = out / f"stage-{n}"
+        folder = stage_folder(out, n)
         if resume and has_finished(folder):  # finished before the kill
             summary = json.loads((folder / "evaluation.json").read_text())
             model = load_model(str(folder / "model.zip"), env=make_envs(stage, seed=stage["seed"]))
@@ -123,7 +139,7 @@ def curriculum(
         metrics = [field.name for field in dataclasses.fields(Evaluation)]  # the run's final evaluation
         scratch_config = dict(scratch or stages[-1], timesteps=sum(r["timesteps"] for r in rows))
         n = scratch_config["n_agents"]
-        folder = out / f"scratch-{n}"
+        folder = scratch_folder(out, n)
         if resume and has_finished(folder):
             summary = json.loads((folder / "evaluation.json").read_text())
         else:
