@@ -180,14 +180,19 @@ def method_and_cell(name: str) -> tuple[str, str]:
 
 
 def cell_minutes(done: dict[str, dict], cpu: str) -> dict[tuple[str, str], float]:
-    """Mean minutes of each (method, cell) over its finished seeds, those on ``cpu`` where any ran on it."""
+    """Mean minutes of each (method, cell) over its finished seeds: those of today's code (a JSON that
+    records its commit and settings) where any are, and of those the ones on ``cpu`` where any ran on
+    it. Older code's runs count only in a cell without one of today's: Table 1's † runs took from a
+    third (DGN, since rebuilt) to 8x (PPO on polygon 4) their re-runs' minutes; CPUs differ by up to 2.2x."""
     cells: dict[tuple[str, str], list[dict]] = {}
     for name, run in done.items():
         cells.setdefault(method_and_cell(name), []).append(run)
-    return {
-        key: float(np.mean([run["minutes"] for run in [r for r in runs if r.get("cpus") == [cpu]] or runs]))
-        for key, runs in cells.items()
-    }
+
+    def closest(runs: list[dict]) -> list[dict]:
+        runs = [run for run in runs if has_provenance(run)] or runs
+        return [run for run in runs if run.get("cpus") == [cpu]] or runs
+
+    return {key: float(np.mean([run["minutes"] for run in closest(runs)])) for key, runs in cells.items()}
 
 
 def expected_minutes(job: tuple, minutes: dict[tuple[str, str], float]) -> tuple[float | None, bool]:

@@ -396,7 +396,7 @@ def test_the_plan_lists_the_runs_to_go_with_their_expected_minutes_and_runs_noth
     assert not (tmp_path / "runs").exists() and not (tmp_path / "results" / "paper_table1.md").exists()
 
 
-def test_a_run_of_unknown_code_is_run_again_and_its_minutes_still_estimate_the_new_run(tmp_path, capsys):
+def test_a_run_of_unknown_code_is_run_again_and_its_siblings_of_todays_code_estimate_the_new_run(tmp_path, capsys):
     folder = tmp_path / "results" / "paper_runs" / "laptop"
     folder.mkdir(parents=True)
     legacy = {"seed": 0, "minutes": 25.0, "cpus": [cpu_model()], "success_rate": 0.5}  # no commit, no settings
@@ -407,8 +407,26 @@ def test_a_run_of_unknown_code_is_run_again_and_its_minutes_still_estimate_the_n
     main([*argv, "--results", str(tmp_path / "results"), "--runs", str(tmp_path / "runs")])
     out = capsys.readouterr().out
     assert "1 of 2 runs to go (1 of them again: their JSONs record no commit and settings)" in out
-    assert "sac-line5-seed0: 28 min" in out and "sac-line5-seed1" not in out  # both siblings' mean
+    assert "sac-line5-seed0: 30 min" in out and "sac-line5-seed1" not in out  # today's sibling, not the legacy 25
     assert json.loads((folder / "sac-line5-seed0.json").read_text()) == legacy  # kept until its new run replaces it
+
+
+def test_older_codes_runs_estimate_a_cell_only_where_it_has_no_run_of_todays_code(tmp_path, capsys):
+    folder = tmp_path / "results" / "paper_runs" / "laptop"
+    folder.mkdir(parents=True)
+    here, today = cpu_model(), {"settings": {}, "provenance": provenance()}
+    runs = {
+        "maac-line5-seed0": {"minutes": 60.0, "cpus": [here]},  # older code on this CPU
+        "maac-line5-seed1": {"minutes": 20.0, "cpus": ["another CPU"]} | today,
+        "dgn-line5-seed0": {"minutes": 45.0, "cpus": [here]},  # older code only: it still estimates
+    }
+    for name, run in runs.items():
+        (folder / f"{name}.json").write_text(json.dumps({"seed": int(name[-1])} | run))
+    argv = ["--table", "1", "--tasks", "line", "--methods", "maac", "dgn", "--seeds", "0", "1", "2", "--plan"]
+    main([*argv, "--results", str(tmp_path / "results"), "--runs", str(tmp_path / "runs")])
+    out = capsys.readouterr().out
+    assert "maac-line5-seed0: 20 min" in out and "maac-line5-seed2: 20 min" in out  # not 60, nor their mean 40
+    assert "dgn-line5-seed1: 45 min" in out
 
 
 def test_tasks_pick_a_task_or_one_team_size_and_an_unknown_name_is_refused(tmp_path, capsys):
