@@ -330,10 +330,20 @@ def status(study: optuna.Study, runs: Path | None = None) -> str:
         worker = t.user_attrs.get("worker", "no worker named")
         died = "; its worker died: the next worker queues it again" if is_dead(worker) else ""
         lines.append(f"running: {label(t)} ({worker}{progress}{died})")
-    lines += [f"failed: {label(t)} ({t.user_attrs.get('fail_reason', '')})" for t in by_state[TrialState.FAIL]]
+    later = {label(t): t.state for t in trials if t.state != TrialState.FAIL}  # a failed run's next try
+    lines += [
+        f"failed: {label(t)} ({t.user_attrs.get('fail_reason', '')}{again_text(later.get(label(t)))})"
+        for t in by_state[TrialState.FAIL]
+    ]
     lines += [f"paused: {name} (last at {steps} agent-steps)" for name, steps in paused.items()]
     lines += [f"next: {', '.join(map(label, waiting[:10])) or 'nothing waits'}" + (" ..." if len(waiting) > 10 else "")]
     return "\n".join(lines)
+
+
+def again_text(state: TrialState | None) -> str:
+    """What became of a failed run queued again ("" where it was not): waiting, running, done, paused."""
+    names = {TrialState.WAITING: "waiting", TrialState.RUNNING: "running", TrialState.COMPLETE: "done"}
+    return "" if state is None else f"; queued again: {names.get(state, 'paused')}"
 
 
 def run_progress(job: tuple, runs: Path) -> str:

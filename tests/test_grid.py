@@ -102,8 +102,14 @@ def test_status_says_what_waits_runs_and_failed_and_a_missing_grid_is_refused(tm
     main(["status", "--storage", storage])
     out = capsys.readouterr().out
     assert "1 waiting, 0 running, 0 done, 1 failed" in out
-    assert "failed: smoke/sac-navigation3-seed0 (ValueError: a bug)" in out
+    assert "failed: smoke/sac-navigation3-seed0 (ValueError: a bug)\n" in out
     assert "next: smoke/sac-navigation3-seed1" in out
+    main(["submit", "--again", "smoke/sac-navigation3-seed0", *argv, "--runs", str(tmp_path / "runs")])
+    capsys.readouterr()
+    main(["status", "--storage", storage])
+    out = capsys.readouterr().out  # a failed run queued again says so, and counts once as failed
+    assert "2 waiting, 0 running, 0 done, 1 failed" in out
+    assert "failed: smoke/sac-navigation3-seed0 (ValueError: a bug; queued again: waiting)" in out
 
 
 def test_a_worker_with_a_time_limit_runs_only_what_fits_and_leaves_the_rest_queued(tmp_path, monkeypatch):
