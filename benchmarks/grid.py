@@ -160,10 +160,22 @@ SAVE_MINUTES = 2.0  # a run paused at the time limit stops this long before it, 
 SHORTEST_PIECE = 10.0  # minutes: a piece shorter than this spends more on starting and saving than it trains
 
 
+def queue(study: optuna.Study) -> list[optuna.trial.FrozenTrial]:
+    """The waiting runs in the order workers take them: first those tried before (paused on time,
+    or failed: a dead worker's, a crashed one queued again), which go on from their last checkpoint
+    and whose piece to go ends in a result, then the rest as they were submitted. A paused run
+    queues again at the end; without this it would wait behind every run submitted after it, its
+    folder and replay buffer kept meanwhile."""
+    trials = study.get_trials(deepcopy=False)
+    begun = {label(t) for t in trials if "job" in t.user_attrs and t.state in (TrialState.PRUNED, TrialState.FAIL)}
+    waiting = [t for t in trials if t.state == TrialState.WAITING]
+    return sorted(waiting, key=lambda t: "job" not in t.user_attrs or label(t) not in begun)  # a stable sort
+
+
 def take_run(study: optuna.Study, storage: BaseStorage, fits: Callable[[tuple], bool]) -> optuna.trial.Trial | None:
-    """Claim the first waiting run that ``fits``, as ``study.ask`` claims the first waiting trial
-    (the storage moves a trial to RUNNING for one worker only); None if no waiting run fits."""
-    for waiting in study.get_trials(deepcopy=False, states=(TrialState.WAITING,)):
+    """Claim the first run of the :func:`queue` that ``fits`` (the storage moves a trial to RUNNING
+    for one worker only); None if no waiting run fits."""
+    for waiting in queue(study):
         if "job" not in waiting.user_attrs or not fits(tuple(waiting.user_attrs["job"])):
             continue
         number = trial_id(storage, study, waiting.number)
@@ -336,7 +348,8 @@ def status(study: optuna.Study, runs: Path | None = None) -> str:
         for t in by_state[TrialState.FAIL]
     ]
     lines += [f"paused: {name} (last at {steps} agent-steps)" for name, steps in paused.items()]
-    lines += [f"next: {', '.join(map(label, waiting[:10])) or 'nothing waits'}" + (" ..." if len(waiting) > 10 else "")]
+    ahead = [label(t) for t in queue(study)[:10] if "job" in t.user_attrs]
+    lines += [f"next: {', '.join(ahead) or 'nothing waits'}" + (" ..." if len(waiting) > 10 else "")]
     return "\n".join(lines)
 
 

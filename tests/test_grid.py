@@ -245,8 +245,9 @@ def test_a_run_longer_than_a_workers_time_goes_in_pieces_each_from_the_last_ones
     from sb3_hgat.checkpoints import StopAt
 
     storage, results, runs = str(tmp_path / "g.log"), tmp_path / "results", tmp_path / "runs"
-    argv = ["--storage", storage, "--budget", "smoke", "--methods", "hgatsac", "--tasks", "navigation3"]
-    main(["submit", *argv, "--seeds", "0", "--results", str(results)])
+    argv = ["--storage", storage, "--budget", "smoke", "--tasks", "navigation3", "--results", str(results)]
+    main(["submit", *argv, "--methods", "hgatsac", "--seeds", "0"])
+    main(["submit", *argv, "--methods", "ppo", "--seeds", "1"])
     calls = []
 
     def clock() -> float:  # the worker's time is up at step 50: 300 agent-steps (2 games x 3 agents)
@@ -263,10 +264,19 @@ def test_a_run_longer_than_a_workers_time_goes_in_pieces_each_from_the_last_ones
     capsys.readouterr()
     main(["status", "--storage", storage])
     out_now = capsys.readouterr().out
-    assert "1 waiting, 0 running, 0 done, 0 failed, 1 paused once or more" in out_now
+    assert "2 waiting, 0 running, 0 done, 0 failed, 1 paused once or more" in out_now
     assert "paused: smoke/hgatsac-navigation3-seed0 (last at 300 agent-steps)" in out_now
-    assert work(study, grid_storage(storage), results, runs, said.append) == ["hgatsac-navigation3-seed0"]
-    assert [t.state for t in study.get_trials()] == [TrialState.PRUNED, TrialState.COMPLETE]  # one run, two pieces
+    # queued again behind PPO's run, the paused one goes on first: its piece to go ends in a result
+    assert "next: smoke/hgatsac-navigation3-seed0, smoke/ppo-navigation3-seed1" in out_now
+    monkeypatch.setattr(StopAt, "clock", staticmethod(time.time))
+    done = work(study, grid_storage(storage), results, runs, said.append)
+    assert done == ["hgatsac-navigation3-seed0", "ppo-navigation3-seed1"]
+    states = [(t.user_attrs["name"], t.state) for t in study.get_trials()]
+    assert states == [
+        ("hgatsac-navigation3-seed0", TrialState.PRUNED),  # one run, two pieces
+        ("ppo-navigation3-seed1", TrialState.COMPLETE),
+        ("hgatsac-navigation3-seed0", TrialState.COMPLETE),
+    ]
     run = json.loads((results / "paper_runs" / "smoke" / "hgatsac-navigation3-seed0.json").read_text())
     assert run["timesteps"] == 600 and len((out / "attempts.jsonl").read_text().splitlines()) == 2
 
