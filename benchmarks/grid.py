@@ -161,11 +161,11 @@ SHORTEST_PIECE = 10.0  # minutes: a piece shorter than this spends more on start
 
 
 def queue(study: optuna.Study) -> list[optuna.trial.FrozenTrial]:
-    """The waiting runs in the order workers take them: first those tried before (paused on time,
-    or failed: a dead worker's, a crashed one queued again), which go on from their last checkpoint
-    and whose piece to go ends in a result, then the rest as they were submitted. A paused run
-    queues again at the end; without this it would wait behind every run submitted after it, its
-    folder and replay buffer kept meanwhile."""
+    """The waiting runs in the order workers take them: first those tried before, then the rest as
+    they were submitted. A run paused on time, or a dead worker's, goes on from its last checkpoint,
+    and its piece to go ends in a result; it queues again at the end, and without this would wait
+    behind every run submitted after it, its folder and replay buffer kept meanwhile. (A crashed run
+    queued again with ``submit --again`` also goes first, though it starts over.)"""
     trials = study.get_trials(deepcopy=False)
     begun = {label(t) for t in trials if "job" in t.user_attrs and t.state in (TrialState.PRUNED, TrialState.FAIL)}
     waiting = [t for t in trials if t.state == TrialState.WAITING]
