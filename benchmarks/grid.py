@@ -166,17 +166,17 @@ def queue(study: optuna.Study) -> list[optuna.trial.FrozenTrial]:
     and its piece to go ends in a result; it queues again at the end, and without this would wait
     behind every run submitted after it, its folder and replay buffer kept meanwhile. (A crashed run
     queued again with ``submit --again`` also goes first, though it starts over.)"""
-    trials = study.get_trials(deepcopy=False)
-    begun = {label(t) for t in trials if "job" in t.user_attrs and t.state in (TrialState.PRUNED, TrialState.FAIL)}
+    trials = [t for t in study.get_trials(deepcopy=False) if "job" in t.user_attrs]  # the grid's runs
+    begun = {label(t) for t in trials if t.state in (TrialState.PRUNED, TrialState.FAIL)}
     waiting = [t for t in trials if t.state == TrialState.WAITING]
-    return sorted(waiting, key=lambda t: "job" not in t.user_attrs or label(t) not in begun)  # a stable sort
+    return sorted(waiting, key=lambda t: label(t) not in begun)  # a stable sort
 
 
 def take_run(study: optuna.Study, storage: BaseStorage, fits: Callable[[tuple], bool]) -> optuna.trial.Trial | None:
     """Claim the first run of the :func:`queue` that ``fits`` (the storage moves a trial to RUNNING
     for one worker only); None if no waiting run fits."""
     for waiting in queue(study):
-        if "job" not in waiting.user_attrs or not fits(tuple(waiting.user_attrs["job"])):
+        if not fits(tuple(waiting.user_attrs["job"])):
             continue
         number = trial_id(storage, study, waiting.number)
         try:
@@ -348,7 +348,7 @@ def status(study: optuna.Study, runs: Path | None = None) -> str:
         for t in by_state[TrialState.FAIL]
     ]
     lines += [f"paused: {name} (last at {steps} agent-steps)" for name, steps in paused.items()]
-    ahead = [label(t) for t in queue(study)[:10] if "job" in t.user_attrs]
+    ahead = [label(t) for t in queue(study)[:10]]
     lines += [f"next: {', '.join(ahead) or 'nothing waits'}" + (" ..." if len(waiting) > 10 else "")]
     return "\n".join(lines)
 
