@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import itertools
 import json
 import time
 import warnings
@@ -112,13 +113,21 @@ def submit_again(study: optuna.Study, jobs: list[tuple], labels: list[str], runs
         raise ValueError(f"not runs of the grid given: {', '.join(unknown)} (as budget/name, e.g. {example})")
     taken = set(jobs_in(study, (TrialState.WAITING, TrialState.RUNNING)))
     again = [by_label[name] for name in dict.fromkeys(labels) if by_label[name] not in taken]
-    stamp = time.strftime("%Y%m%d-%H%M%S")
     for job in again:
         folder = run_folder(job, runs)
         if folder.exists():
-            folder.rename(folder.with_name(f"{folder.name}.replaced-{stamp}"))
+            set_aside(folder)
         study.enqueue_trial({}, user_attrs={"job": list(job), "name": job_name(job)})
     return again
+
+
+def set_aside(folder: Path) -> Path:
+    """Move a run folder out of the way as ``<name>.replaced-<time>``, numbered where one of that
+    second exists already (a short run queued again twice within a second)."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    names = (f"{folder.name}.replaced-{stamp}" + (f"-{i}" if i else "") for i in itertools.count())
+    target = next(target for name in names if not (target := folder.with_name(name)).exists())
+    return folder.rename(target)
 
 
 def requeue_dead_workers_runs(study: optuna.Study, storage: BaseStorage) -> list[str]:

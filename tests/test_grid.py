@@ -168,6 +168,23 @@ def test_withdraw_takes_a_waiting_run_out_of_the_queue_and_refuses_a_name_that_w
     assert "queued 1 runs: sac-navigation3-seed0" in capsys.readouterr().out  # submitted again, it waits again
 
 
+def test_a_run_folder_set_aside_twice_in_one_second_keeps_both(tmp_path, monkeypatch):
+    from benchmarks.grid import set_aside
+
+    monkeypatch.setattr(time, "strftime", lambda _: "20261225-142730")  # both within one second
+    folder = tmp_path / "sac-navigation3-seed0"
+    for attempt in ("first", "second"):
+        folder.mkdir()
+        (folder / "attempt.txt").write_text(attempt)
+        set_aside(folder)
+    kept = sorted(tmp_path.iterdir())
+    assert [p.name for p in kept] == [
+        "sac-navigation3-seed0.replaced-20261225-142730",
+        "sac-navigation3-seed0.replaced-20261225-142730-1",
+    ]
+    assert [(p / "attempt.txt").read_text() for p in kept] == ["first", "second"] and not folder.exists()
+
+
 def test_submit_again_queues_a_finished_run_to_start_over_and_refuses_a_name_not_in_the_grid(tmp_path, capsys):
     storage, results, runs = str(tmp_path / "g.log"), tmp_path / "results", tmp_path / "runs"
     argv = ["--storage", storage, "--budget", "smoke", "--methods", "sac", "--tasks", "navigation3", "--seeds", "0"]
