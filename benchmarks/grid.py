@@ -334,8 +334,9 @@ def label(trial: optuna.trial.FrozenTrial) -> str:
 def status(study: optuna.Study, runs: Path | None = None) -> str:
     """What the grid holds: its runs waiting (in the order workers take them), running (whose, and,
     where their folders are under ``runs``, how far at the last checkpoint and the minutes to go at
-    their pace; whether their worker died, on this host), done and failed (with why), a line each; a
-    run failed and queued again counts once as failed."""
+    their pace; whether their worker died, on this host), done, failed (with why) and paused, a line
+    each, a failed or paused run with what became of its next try; a run failed and queued again
+    counts once as failed."""
     trials = [t for t in study.get_trials(deepcopy=False) if "job" in t.user_attrs]
     by_state = {state: [t for t in trials if t.state == state] for state in TrialState}
     waiting, running = by_state[TrialState.WAITING], by_state[TrialState.RUNNING]
@@ -351,19 +352,21 @@ def status(study: optuna.Study, runs: Path | None = None) -> str:
         worker = t.user_attrs.get("worker", "no worker named")
         died = "; its worker died: the next worker queues it again" if is_dead(worker) else ""
         lines.append(f"running: {label(t)} ({worker}{progress}{died})")
-    later = {label(t): t.state for t in trials if t.state != TrialState.FAIL}  # a failed run's next try
+    later = {label(t): t.state for t in trials if t.state != TrialState.FAIL}  # a run's latest try, in trial order
     lines += [
         f"failed: {label(t)} ({t.user_attrs.get('fail_reason', '')}{again_text(later.get(label(t)))})"
         for t in by_state[TrialState.FAIL]
     ]
-    lines += [f"paused: {name} (last at {steps} agent-steps)" for name, steps in paused.items()]
+    lines += [
+        f"paused: {name} (last at {steps} agent-steps{again_text(later.get(name))})" for name, steps in paused.items()
+    ]
     ahead = [label(t) for t in queue(study)[:10]]
     lines += [f"next: {', '.join(ahead) or 'nothing waits'}" + (" ..." if len(waiting) > 10 else "")]
     return "\n".join(lines)
 
 
 def again_text(state: TrialState | None) -> str:
-    """What became of a failed run queued again ("" where it was not): waiting, running, done, paused."""
+    """What became of a failed or paused run queued again ("" where it was not): waiting, running, done, paused."""
     names = {TrialState.WAITING: "waiting", TrialState.RUNNING: "running", TrialState.COMPLETE: "done"}
     return "" if state is None else f"; queued again: {names.get(state, 'paused')}"
 

@@ -282,7 +282,7 @@ def test_a_run_longer_than_a_workers_time_goes_in_pieces_each_from_the_last_ones
     main(["status", "--storage", storage])
     out_now = capsys.readouterr().out
     assert "2 waiting, 0 running, 0 done, 0 failed, 1 paused once or more" in out_now
-    assert "paused: smoke/hgatsac-navigation3-seed0 (last at 300 agent-steps)" in out_now
+    assert "paused: smoke/hgatsac-navigation3-seed0 (last at 300 agent-steps; queued again: waiting)" in out_now
     # queued again behind PPO's run, the paused one goes on first: its piece to go ends in a result
     assert "next: smoke/hgatsac-navigation3-seed0, smoke/ppo-navigation3-seed1" in out_now
     monkeypatch.setattr(StopAt, "clock", staticmethod(time.time))
@@ -296,6 +296,9 @@ def test_a_run_longer_than_a_workers_time_goes_in_pieces_each_from_the_last_ones
     ]
     run = json.loads((results / "paper_runs" / "smoke" / "hgatsac-navigation3-seed0.json").read_text())
     assert run["timesteps"] == 600 and len((out / "attempts.jsonl").read_text().splitlines()) == 2
+    main(["status", "--storage", storage])  # the paused piece's run is done, and status says so
+    done_now = capsys.readouterr().out
+    assert "paused: smoke/hgatsac-navigation3-seed0 (last at 300 agent-steps; queued again: done)" in done_now
 
 
 def test_a_worker_with_a_time_limit_goes_on_with_a_started_run_that_its_own_pace_says_fits(tmp_path):
