@@ -77,6 +77,7 @@ from sb3_hgat.training import TrainingPaused
 from sb3_hgat.tune.storage import heartbeat, is_dead, open_storage, trial_id, worker_name
 
 QUEUED = (TrialState.WAITING, TrialState.RUNNING, TrialState.COMPLETE)
+WITHDRAWN = "withdrawn"  # the fail reason of a run taken out of the queue by `withdraw`
 
 
 def open_grid(storage: BaseStorage, name: str) -> optuna.Study:
@@ -174,11 +175,17 @@ def queue(study: optuna.Study) -> list[optuna.trial.FrozenTrial]:
     they were submitted. A run paused on time, or a dead worker's, goes on from its last checkpoint,
     and its piece to go ends in a result; it queues again at the end, and without this would wait
     behind every run submitted after it, its folder and replay buffer kept meanwhile. (A crashed run
-    queued again with ``submit --again`` also goes first, though it starts over.)"""
+    queued again with ``submit --again`` also goes first, though it starts over; a run withdrawn
+    before it began and submitted again waits at the end, as a new one.)"""
     trials = [t for t in study.get_trials(deepcopy=False) if "job" in t.user_attrs]  # the grid's runs
-    begun = {label(t) for t in trials if t.state in (TrialState.PRUNED, TrialState.FAIL)}
+    begun = {label(t) for t in trials if t.state == TrialState.PRUNED or tried_and_failed(t)}
     waiting = [t for t in trials if t.state == TrialState.WAITING]
     return sorted(waiting, key=lambda t: label(t) not in begun)  # a stable sort
+
+
+def tried_and_failed(trial: optuna.trial.FrozenTrial) -> bool:
+    """A failed trial that a worker ran (one withdrawn from the queue never ran)."""
+    return trial.state == TrialState.FAIL and trial.user_attrs.get("fail_reason") != WITHDRAWN
 
 
 def take_run(study: optuna.Study, storage: BaseStorage, fits: Callable[[tuple], bool]) -> optuna.trial.Trial | None:
@@ -320,7 +327,7 @@ def withdraw(study: optuna.Study, storage: BaseStorage, labels: list[str]) -> li
                 continue  # a worker took it meanwhile: it runs
         except UpdateFinishedTrialError:
             continue  # and finished it
-        storage.set_trial_user_attr(number, "fail_reason", "withdrawn")
+        storage.set_trial_user_attr(number, "fail_reason", WITHDRAWN)
         storage.set_trial_state_values(number, TrialState.FAIL)
         withdrawn.append(name)
     return withdrawn

@@ -166,6 +166,8 @@ def test_withdraw_takes_a_waiting_run_out_of_the_queue_and_refuses_a_name_that_w
     assert "next: smoke/sac-navigation3-seed1" in capsys.readouterr().out  # nothing withdrawn by the refused call
     main(["submit", *argv, "--seeds", "0", "1", "--results", str(tmp_path / "results")])
     assert "queued 1 runs: sac-navigation3-seed0" in capsys.readouterr().out  # submitted again, it waits again
+    main(["status", "--storage", storage])  # never begun, it waits behind the runs submitted before it
+    assert "next: smoke/sac-navigation3-seed1, smoke/sac-navigation3-seed0" in capsys.readouterr().out
 
 
 def test_a_run_folder_set_aside_twice_in_one_second_keeps_both(tmp_path, monkeypatch):
