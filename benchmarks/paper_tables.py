@@ -144,6 +144,7 @@ def marks(found: list[dict]) -> str:
     return legacy(found) + ("" if settings_agree(found) else " ≠")
 
 
+LEGACY_NOTE = "† the cell's runs predate the record of commit and settings in each run JSON: their code is not known."
 UNEQUAL_NOTE = "≠ the cell's runs recorded different settings (their seed aside): not like for like."
 
 
@@ -266,7 +267,7 @@ def table_markdown(
         " learners beat them on some cells. The paper's MELs (3.7-8.2 steps) are shorter than every learner's and"
         " reference's here on the same success rules, and the paper does not give the rule or start states that"
         " yield them, so they are shown, not compared.",
-        "† the cell's runs predate the record of commit and settings in each run JSON: their code is not known.",
+        *([LEGACY_NOTE] if any(" †" in line for line in lines) else []),
         *([UNEQUAL_NOTE] if any(" ≠" in line for line in lines) else []),
         *(TUNED_NOTE if any(m in TUNED_METHODS for m in methods) else []),
         f"Wall-clock: {sum(r['minutes'] for r in counted):.1f} min of runs in all ({len(counted)} runs, one torch"

@@ -373,6 +373,23 @@ def test_a_cell_whose_runs_recorded_different_settings_is_marked_not_like_for_li
     assert "≠ the cell's runs recorded different settings (their seed aside): not like for like." in table
 
 
+def test_the_table_explains_the_mark_of_runs_that_predate_the_record_only_where_a_cell_carries_it(tmp_path):
+    from benchmarks.paper_tables import LEGACY_NOTE
+
+    cells = tmp_path / "paper_runs" / "laptop"
+    cells.mkdir(parents=True)
+    argv = ["--table", "1", "--tasks", "navigation", "--seeds", "0", "--aggregate-only", "--results", str(tmp_path)]
+    run = {"success_rate": 0.5, "mel": 12.0, "mean_return": 1.0, "minutes": 10.0, "seed": 0, "history": []}
+    recorded = run | {"settings": {"seed": 0}, "provenance": provenance()}
+    (cells / "maac-navigation3-seed0.json").write_text(json.dumps(recorded))
+    main(argv)
+    assert "†" not in (tmp_path / "paper_table1.md").read_text()  # every cell's runs record their code
+    (cells / "dgn-navigation3-seed0.json").write_text(json.dumps(run))  # a run from before the record
+    main(argv)
+    table = (tmp_path / "paper_table1.md").read_text()
+    assert "| DGN | 50.0 / 12.0 † (79.1)" in table and LEGACY_NOTE in table
+
+
 def test_the_plan_lists_the_runs_to_go_with_their_expected_minutes_and_runs_nothing(tmp_path, capsys):
     folder = tmp_path / "results" / "paper_runs" / "laptop"
     folder.mkdir(parents=True)
