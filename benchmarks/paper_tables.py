@@ -126,15 +126,28 @@ def legacy(found: list[dict]) -> str:
     return " †" if found and not has_provenance(found[0]) else ""
 
 
+# what names a run or says how it is saved and resumed, not what it learns: its seed, its folder,
+# BenchMARL's checkpoints (how often, how many kept, the one a piece restored from)
+NOT_LEARNED = (
+    "seed",
+    "save_folder",
+    "checkpoint_interval",
+    "keep_checkpoints_num",
+    "checkpoint_at_end",
+    "restore_file",
+    "restore_map_location",
+)
+
+
 def learned_settings(settings: Any) -> Any:
-    """A run's settings less what names the run rather than what it learns: its seed and folder."""
+    """A run's settings less what names the run or saves it rather than what it learns (``NOT_LEARNED``)."""
     if not isinstance(settings, dict):
         return settings
-    return {k: learned_settings(v) for k, v in settings.items() if k not in ("seed", "save_folder")}
+    return {k: learned_settings(v) for k, v in settings.items() if k not in NOT_LEARNED}
 
 
 def settings_agree(runs: list[dict]) -> bool:
-    """Whether runs that record their settings recorded the same ones, their seed and folder aside."""
+    """Whether runs that record their settings recorded the same ones, their seed, folder and checkpoints aside."""
     kept = {json.dumps(learned_settings(r["settings"]), sort_keys=True) for r in runs if has_provenance(r)}
     return len(kept) <= 1
 
@@ -145,7 +158,9 @@ def marks(found: list[dict]) -> str:
 
 
 LEGACY_NOTE = "† the cell's runs predate the record of commit and settings in each run JSON: their code is not known."
-UNEQUAL_NOTE = "≠ the cell's runs recorded different settings (their seed aside): not like for like."
+UNEQUAL_NOTE = (
+    "≠ the cell's runs recorded different settings (their seed, folder and checkpoints aside): not like for like."
+)
 
 
 def cell_table(

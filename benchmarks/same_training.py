@@ -138,6 +138,12 @@ def versions_differ(runs: list[dict[str, Any]]) -> dict[str, list[str]]:
     return {package: sorted(kept) for package, kept in version_counts(runs).items()}
 
 
+def recorded_facts(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """What a cell's run JSONs say alone, without a smoke run: whether their settings agree, which
+    package versions differ. Made afresh for a kept row too, as the rules that read them change."""
+    return {"settings_agree": settings_agree(runs), "versions_differ": versions_differ(runs)}
+
+
 def check(cells: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
     """Each cell (its recorded runs) run small on each of its runs' commits and today's, compared."""
     head = git("rev-parse", "HEAD")
@@ -153,7 +159,7 @@ def check(cells: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
             differ = differences(runs) if len(runs) > 1 else []
             row = {"cell": cell, "smoke_job": list(job), "seeds_by_commit": commits, "today": head}
             row |= {"same_training": None if failed else not differ, "differs_in": differ, "not_run": failed}
-            row |= {"settings_agree": settings_agree(recorded), "versions_differ": versions_differ(recorded)}
+            row |= recorded_facts(recorded)
             row["smoke_return"] = {c[:7]: final_evaluation(r)["mean_return"] for c, r in runs.items()}
             rows.append(row)
             print(f"{cell}: {verdict(row)}", flush=True)
@@ -218,7 +224,7 @@ def main(argv: list[str] | None = None) -> None:
     named = set(args.cells or [])
     to_check = {c: found[c] for c in args.cells} if args.cells else {c: r for c, r in spanning.items() if c not in kept}
     fresh = {row["cell"]: row for row in check(to_check)}
-    rows = [fresh.get(c) or kept[c] for c in sorted(set(fresh) | (set(kept) - named))]
+    rows = [fresh.get(c) or kept[c] | recorded_facts(found[c]) for c in sorted(set(fresh) | (set(kept) - named))]
     mixed = {c: v for c, runs in found.items() if (v := versions_differ(runs))}
     command = "python -m benchmarks.same_training" + (f" --cells {' '.join(args.cells)}" if args.cells else "")
     record = {"command": command, "settings": {"budget": "smoke", "seed": 0, "fingerprint": list(FINGERPRINT)}}

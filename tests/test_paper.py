@@ -354,6 +354,8 @@ def test_a_table_names_the_commits_its_runs_ran_on_with_how_many_each(tmp_path):
 
 
 def test_a_cell_whose_runs_recorded_different_settings_is_marked_not_like_for_like(tmp_path):
+    from benchmarks.paper_tables import UNEQUAL_NOTE
+
     cells = tmp_path / "paper_runs" / "laptop"
     cells.mkdir(parents=True)
     rates = {"maac-navigation3-seed0": 1e-3, "maac-navigation3-seed1": 3e-4, "dgn-navigation3-seed0": 1e-3}
@@ -370,7 +372,19 @@ def test_a_cell_whose_runs_recorded_different_settings_is_marked_not_like_for_li
         if line.startswith("| "):
             row.setdefault(line.split(" | ")[0][2:], line.split(" | ")[1])
     assert row["MAAC"].split(" (")[0].endswith(" ≠") and "≠" not in row["DGN"]  # the seed alone differs in DGN's
-    assert "≠ the cell's runs recorded different settings (their seed aside): not like for like." in table
+    assert UNEQUAL_NOTE in table and "≠ the cell's runs recorded different settings" in UNEQUAL_NOTE
+
+
+def test_runs_that_differ_only_in_how_they_are_checkpointed_are_like_for_like():
+    from benchmarks.paper_tables import settings_agree
+
+    def run(seed: int, **experiment) -> dict:
+        config = {"lr": 5e-5, "save_folder": f"runs/seed{seed}", "checkpoint_interval": 0, **experiment}
+        return {"settings": {"seed": seed, "benchmarl": {"experiment": config}}, "provenance": provenance()}
+
+    resumed = {"checkpoint_interval": 30000, "keep_checkpoints_num": 2, "restore_file": "runs/seed1/checkpoint.pt"}
+    assert settings_agree([run(0), run(1, **resumed)])  # BenchMARL's checkpoints change what is saved only
+    assert not settings_agree([run(0), run(1, lr=1e-4)])
 
 
 def test_the_table_explains_the_mark_of_runs_that_predate_the_record_only_where_a_cell_carries_it(tmp_path):

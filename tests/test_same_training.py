@@ -121,3 +121,20 @@ def test_a_cell_already_checked_on_the_same_commits_is_kept_and_a_cell_spanning_
     assert asked[-1] == ["ppo-line5"]
     rows = json.loads((tmp_path / "same_training.json").read_text())["cells"]
     assert [row["cell"] for row in rows] == ["maac-line5", "ppo-line5", "sac-line5"]
+
+
+def test_a_kept_rows_settings_and_versions_are_read_again_from_the_runs_its_smoke_verdict_kept(tmp_path, monkeypatch):
+    folder = tmp_path / "paper_runs" / "laptop"
+    folder.mkdir(parents=True)
+    for seed, commit in enumerate("ab"):
+        run = {"seed": seed, "settings": {"seed": seed, "lr": 1e-3}, "provenance": provenance()}
+        run["provenance"]["commit"] = commit * 40
+        (folder / f"maac-line5-seed{seed}.json").write_text(json.dumps(run))
+    monkeypatch.setattr(same_training, "check", lambda cells: pytest.fail(f"run again: {list(cells)}") if cells else [])
+    kept = {"cell": "maac-line5", "seeds_by_commit": {"a" * 40: [0], "b" * 40: [1]}, "today": "t" * 40}
+    kept |= {"same_training": True, "differs_in": [], "not_run": {}}
+    kept |= {"settings_agree": False, "versions_differ": {"PyTorch": ["2.13.0", "2.14.1"]}}  # as written before
+    (tmp_path / "same_training.json").write_text(json.dumps({"cells": [kept]}))
+    same_training.main(["--results", str(tmp_path)])
+    (row,) = json.loads((tmp_path / "same_training.json").read_text())["cells"]
+    assert row == kept | {"settings_agree": True, "versions_differ": {}}  # the runs agree on every package
