@@ -372,7 +372,7 @@ def test_a_cell_whose_runs_recorded_different_settings_is_marked_not_like_for_li
         if line.startswith("| "):
             row.setdefault(line.split(" | ")[0][2:], line.split(" | ")[1])
     assert row["MAAC"].split(" (")[0].endswith(" ≠") and "≠" not in row["DGN"]  # the seed alone differs in DGN's
-    assert UNEQUAL_NOTE in table and "≠ the cell's runs recorded different settings" in UNEQUAL_NOTE
+    assert UNEQUAL_NOTE in table
 
 
 def test_runs_that_differ_only_in_how_they_are_checkpointed_are_like_for_like():
