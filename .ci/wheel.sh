@@ -5,6 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT  # its venv is 1.4 GB: fourteen CI runs filled this disk's /tmp
 python -m build --wheel --outdir "$work/dist" . >/dev/null
 wheel=$(ls "$work"/dist/*.whl)
 python - "$wheel" <<'PY'
@@ -30,4 +31,4 @@ sb3-hgat tune --task navigation --n-agents 3 --n-trials 2 --timesteps 300 --n-ev
 sb3-hgat tune report --storage study.db --study-name smoke --out report
 sb3-hgat curriculum --task navigation --stages 2,3 --timesteps-per-stage 300 --eval-freq 300 --eval-episodes 2 \
   --out curriculum --no-progress-bar --no-compare
-echo "wheel: the README's commands ran from $work"
+echo "wheel: the README's commands ran in $work (removed now)"

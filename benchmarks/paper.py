@@ -366,7 +366,15 @@ def run_cell(
     path = results / "paper_runs" / budget / f"{name}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=2))
+    drop_replay_buffers(out)
     return name
+
+
+def drop_replay_buffers(folder: Path) -> None:
+    """Remove a finished run's replay buffers (its own and its checkpoints'): only going on with the
+    run needs them, and at 0.3-1 GB a run a grid's finished runs filled a disk (57 GB of them here)."""
+    for buffer in folder.rglob("*replay_buffer*.pkl"):
+        buffer.unlink()
 
 
 RUN_KEEPING = ("save_replay_buffer",)  # settings of how a run is kept, not of what it learns

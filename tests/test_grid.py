@@ -298,6 +298,7 @@ def test_a_run_longer_than_a_workers_time_goes_in_pieces_each_from_the_last_ones
     ]
     run = json.loads((results / "paper_runs" / "smoke" / "hgatsac-navigation3-seed0.json").read_text())
     assert run["timesteps"] == 600 and len((out / "attempts.jsonl").read_text().splitlines()) == 2
+    assert (out / "model.zip").is_file() and not list(out.rglob("*.pkl"))  # finished: its buffers go, its model stays
     main(["status", "--storage", storage])  # the paused piece's run is done, and status says so
     done_now = capsys.readouterr().out
     assert "paused: smoke/hgatsac-navigation3-seed0 (last at 300 agent-steps; queued again: done)" in done_now
