@@ -377,7 +377,16 @@ def drop_replay_buffers(folder: Path) -> None:
         buffer.unlink()
 
 
-RUN_KEEPING = ("save_replay_buffer",)  # settings of how a run is kept, not of what it learns
+# settings of how a run is kept, not of what it learns: SB3's replay buffer saved with it, BenchMARL's
+# checkpoints (how often, how many kept, the one a piece restored from)
+RUN_KEEPING = (
+    "save_replay_buffer",
+    "checkpoint_interval",
+    "keep_checkpoints_num",
+    "checkpoint_at_end",
+    "restore_file",
+    "restore_map_location",
+)
 
 
 def learned_part(settings: dict[str, Any]) -> dict[str, Any]:

@@ -24,6 +24,7 @@ from benchmarks.paper import (
     PAPER_TABLE2,
     PAPER_TABLE3,
     RESULTS,
+    RUN_KEEPING,
     TABLE_CELLS,
     TUNED_METHODS,
     cell_config,
@@ -126,17 +127,7 @@ def legacy(found: list[dict]) -> str:
     return " †" if found and not has_provenance(found[0]) else ""
 
 
-# what names a run or says how it is saved and resumed, not what it learns: its seed, its folder,
-# BenchMARL's checkpoints (how often, how many kept, the one a piece restored from)
-NOT_LEARNED = (
-    "seed",
-    "save_folder",
-    "checkpoint_interval",
-    "keep_checkpoints_num",
-    "checkpoint_at_end",
-    "restore_file",
-    "restore_map_location",
-)
+NOT_LEARNED = ("seed", "save_folder", *RUN_KEEPING)  # what names a run or how it is kept, not what it learns
 
 
 def learned_settings(settings: Any) -> Any:
