@@ -31,4 +31,4 @@ sb3-hgat tune --task navigation --n-agents 3 --n-trials 2 --timesteps 300 --n-ev
 sb3-hgat tune report --storage study.db --study-name smoke --out report
 sb3-hgat curriculum --task navigation --stages 2,3 --timesteps-per-stage 300 --eval-freq 300 --eval-episodes 2 \
   --out curriculum --no-progress-bar --no-compare
-echo "wheel: the README's commands ran in $work (removed now)"
+echo "wheel: the README's commands ran in $work (removed on exit)"
